@@ -1,0 +1,197 @@
+//! The simulation box: an axis-aligned cuboid with a boundary kind per axis, minimum image and
+//! wrapping. Lengths are in DPD units (fluid cutoff r_c = 1).
+
+use crate::error::{require_finite, CoreError, Result};
+use crate::Vec3;
+
+/// What happens at the two faces of the box along one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Boundary {
+    /// Periodic images: a particle leaving at `hi` re-enters at `lo`; pair distances use the minimum image.
+    Periodic,
+    /// Closed: particles must stay inside `[lo, hi]`; something else (a wall force) keeps them there.
+    Closed,
+}
+
+/// Axis names used in messages.
+pub const AXIS_NAMES: [char; 3] = ['x', 'y', 'z'];
+
+/// An axis-aligned simulation box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Domain {
+    lo: Vec3,
+    hi: Vec3,
+    length: Vec3,
+    /// Half the edge on periodic axes, +inf on closed ones (so the minimum image needs no branch on the kind).
+    half_period: Vec3,
+    boundary: [Boundary; 3],
+}
+
+impl Domain {
+    /// A box spanning `lo..hi` with the given boundary kind per axis (x, y, z).
+    ///
+    /// ```
+    /// use dpd_core::{Boundary, Domain, Vec3};
+    /// let column = Domain::new(Vec3::ZERO, Vec3::new(10.0, 10.0, 40.0),
+    ///     [Boundary::Periodic, Boundary::Periodic, Boundary::Closed]).unwrap();
+    /// assert_eq!(column.volume(), 4000.0);
+    /// ```
+    pub fn new(lo: Vec3, hi: Vec3, boundary: [Boundary; 3]) -> Result<Self> {
+        for k in 0..3 {
+            require_finite("box lower corner", lo[k])?;
+            require_finite("box upper corner", hi[k])?;
+            if hi[k] <= lo[k] {
+                return Err(CoreError::OutOfRange {
+                    field: "box length (hi - lo)",
+                    value: hi[k] - lo[k],
+                    allowed: "> 0 on every axis",
+                });
+            }
+        }
+        let length = hi - lo;
+        let mut half_period = Vec3::splat(f64::INFINITY);
+        for k in 0..3 {
+            if boundary[k] == Boundary::Periodic {
+                half_period[k] = 0.5 * length[k];
+            }
+        }
+        Ok(Self { lo, hi, length, half_period, boundary })
+    }
+
+    /// A fully periodic box `[0, L_x) x [0, L_y) x [0, L_z)`.
+    pub fn periodic(lengths: Vec3) -> Result<Self> {
+        Self::new(Vec3::ZERO, lengths, [Boundary::Periodic; 3])
+    }
+
+    /// A fully periodic cube of edge `edge`.
+    pub fn periodic_cube(edge: f64) -> Result<Self> {
+        Self::periodic(Vec3::splat(edge))
+    }
+
+    /// Lower corner.
+    pub fn lo(&self) -> Vec3 {
+        self.lo
+    }
+
+    /// Upper corner.
+    pub fn hi(&self) -> Vec3 {
+        self.hi
+    }
+
+    /// Edge lengths.
+    pub fn lengths(&self) -> Vec3 {
+        self.length
+    }
+
+    /// Volume.
+    pub fn volume(&self) -> f64 {
+        self.length.x * self.length.y * self.length.z
+    }
+
+    /// Boundary kind along `axis` (0, 1, 2).
+    pub fn boundary(&self, axis: usize) -> Boundary {
+        self.boundary[axis]
+    }
+
+    /// Whether `axis` is periodic.
+    pub fn is_periodic(&self, axis: usize) -> bool {
+        self.boundary[axis] == Boundary::Periodic
+    }
+
+    /// Minimum-image form of a displacement `d` whose periodic components lie within
+    /// (-1.5 L, 1.5 L) (true for any two particles wrapped at the last neighbour rebuild).
+    #[inline(always)]
+    pub fn minimum_image(&self, mut d: Vec3) -> Vec3 {
+        for k in 0..3 {
+            let half = self.half_period[k];
+            if d[k] > half {
+                d[k] -= self.length[k];
+            } else if d[k] < -half {
+                d[k] += self.length[k];
+            }
+        }
+        d
+    }
+
+    /// Maps a position into the primary box along periodic axes (closed axes unchanged).
+    pub fn wrap(&self, mut x: Vec3) -> Vec3 {
+        for k in 0..3 {
+            if self.is_periodic(k) {
+                let l = self.length[k];
+                let mut u = x[k] - self.lo[k];
+                u -= l * (u / l).floor();
+                if u >= l {
+                    u = 0.0;
+                }
+                x[k] = self.lo[k] + u;
+            }
+        }
+        x
+    }
+
+    /// Checks that an interaction range fits the box: every periodic edge must be at least
+    /// twice `range`, so that minimum image picks the only interacting copy.
+    pub fn check_range(&self, range: f64) -> Result<()> {
+        for k in 0..3 {
+            if self.is_periodic(k) && self.length[k] < 2.0 * range {
+                return Err(CoreError::BoxTooSmall { axis: AXIS_NAMES[k], length: self.length[k], range });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that `x` lies inside the box along every closed axis.
+    pub fn check_inside(&self, id: u32, x: Vec3) -> Result<()> {
+        for k in 0..3 {
+            let inside = x[k] >= self.lo[k] && x[k] <= self.hi[k];
+            if !self.is_periodic(k) && !inside {
+                return Err(CoreError::OutsideBox {
+                    id,
+                    axis: AXIS_NAMES[k],
+                    coordinate: x[k],
+                    lo: self.lo[k],
+                    hi: self.hi[k],
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn minimum_image_picks_nearest_copy() {
+        let d = Domain::periodic(Vec3::new(10.0, 8.0, 6.0)).unwrap();
+        let m = d.minimum_image(Vec3::new(9.0, -5.0, 2.9));
+        assert_eq!(m, Vec3::new(-1.0, 3.0, 2.9));
+    }
+
+    #[test]
+    fn closed_axis_is_not_imaged() {
+        let d = Domain::new(Vec3::ZERO, Vec3::splat(10.0), [Boundary::Periodic, Boundary::Periodic, Boundary::Closed])
+            .unwrap();
+        assert_eq!(d.minimum_image(Vec3::new(0.0, 0.0, 9.0)).z, 9.0);
+        assert_eq!(d.wrap(Vec3::new(11.0, -1.0, 12.0)), Vec3::new(1.0, 9.0, 12.0));
+        assert!(matches!(
+            d.check_inside(3, Vec3::new(1.0, 1.0, 12.0)),
+            Err(CoreError::OutsideBox { id: 3, axis: 'z', .. })
+        ));
+    }
+
+    #[test]
+    fn box_smaller_than_two_cutoffs_is_rejected() {
+        let d = Domain::periodic(Vec3::new(10.0, 1.5, 10.0)).unwrap();
+        assert!(matches!(d.check_range(1.0), Err(CoreError::BoxTooSmall { axis: 'y', .. })));
+        assert!(d.check_range(0.75).is_ok());
+    }
+
+    #[test]
+    fn degenerate_box_is_rejected() {
+        assert!(Domain::periodic(Vec3::new(1.0, 0.0, 1.0)).is_err());
+        assert!(Domain::periodic(Vec3::new(1.0, f64::NAN, 1.0)).is_err());
+    }
+}

@@ -1,0 +1,170 @@
+//! The [`ForceField`] trait and the composition of force fields.
+
+use crate::domain::Domain;
+use crate::error::{CoreError, Result};
+use crate::neighbor::{ChannelId, ChannelSpec, Neighbor, PairList};
+use crate::particles::{ParticleView, Particles};
+use crate::Vec3;
+
+/// What every force field may know about the step being evaluated.
+#[derive(Debug, Clone, Copy)]
+pub struct StepContext<'a> {
+    /// Step number of the configuration being evaluated (0 = initial state).
+    pub step: u64,
+    /// Time step.
+    pub dt: f64,
+    /// The run's master seed (stochastic forces derive their noise from it).
+    pub seed: u64,
+    /// The simulation box.
+    pub domain: &'a Domain,
+}
+
+/// Where force fields add their results.
+#[derive(Debug)]
+pub struct Accumulators<'a> {
+    /// Force on each particle (storage order); fields add to it.
+    pub force: &'a mut [Vec3],
+    /// Potential energy, summed over fields.
+    pub energy: f64,
+    /// Virial W = Σ_pairs r_ij · F_ij, summed over fields (enters the pressure as W / 3V).
+    pub virial: f64,
+}
+
+/// The pair lists of the channels one force field asked for, in the order of its
+/// [`ForceField::channels`].
+#[derive(Clone, Copy)]
+pub struct Channels<'a> {
+    neighbor: &'a dyn Neighbor,
+    ids: &'a [ChannelId],
+}
+
+impl<'a> Channels<'a> {
+    /// Channels `ids` of `neighbor`.
+    pub fn new(neighbor: &'a dyn Neighbor, ids: &'a [ChannelId]) -> Self {
+        Self { neighbor, ids }
+    }
+
+    /// Number of channels.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// The pair list of the `k`-th channel.
+    pub fn get(&self, k: usize) -> Option<&'a PairList> {
+        self.ids.get(k).map(|&id| self.neighbor.pairs(id))
+    }
+
+    /// The channels `start..start + len` (for composed fields).
+    pub fn slice(&self, start: usize, len: usize) -> Channels<'a> {
+        Channels { neighbor: self.neighbor, ids: &self.ids[start..start + len] }
+    }
+}
+
+/// Anything that adds forces (and energy and virial) to the particles.
+///
+/// Pair laws are best written as a [`crate::PairKernel`] and wrapped in a [`crate::PairField`];
+/// field-level forces (gravity, walls, body forces) implement this trait directly.
+pub trait ForceField: Send {
+    /// A short name for messages and reports.
+    fn name(&self) -> &str;
+
+    /// The neighbour channels this field needs (empty for fields without pairs).
+    fn channels(&self) -> Vec<ChannelSpec>;
+
+    /// Checks that the field fits the particles (species known, ...), before a run.
+    fn check(&self, _particles: &Particles) -> Result<()> {
+        Ok(())
+    }
+
+    /// Adds this field's forces for the configuration `particles` to `out`.
+    fn accumulate(
+        &mut self,
+        ctx: &StepContext<'_>,
+        particles: &ParticleView<'_>,
+        channels: Channels<'_>,
+        out: &mut Accumulators<'_>,
+    ) -> Result<()>;
+
+    /// Told when particles were re-sorted in storage (`new_to_old[k]` = old index of the particle
+    /// now at `k`), for fields that keep per-particle state by storage index.
+    fn particles_reordered(&mut self, _new_to_old: &[u32]) {}
+}
+
+/// A sum of force fields, evaluated in order (like LAMMPS `hybrid/overlay`).
+#[derive(Default)]
+pub struct ForceSum {
+    fields: Vec<Box<dyn ForceField>>,
+    /// Number of channels of each field, cached so a step allocates nothing.
+    channel_counts: Vec<usize>,
+}
+
+impl ForceSum {
+    /// An empty sum.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a field.
+    pub fn push(&mut self, field: Box<dyn ForceField>) {
+        self.channel_counts.push(field.channels().len());
+        self.fields.push(field);
+    }
+
+    /// Adds a field, builder style.
+    pub fn with(mut self, field: impl ForceField + 'static) -> Self {
+        self.push(Box::new(field));
+        self
+    }
+
+    /// The fields, in evaluation order.
+    pub fn fields(&self) -> &[Box<dyn ForceField>] {
+        &self.fields
+    }
+}
+
+impl ForceField for ForceSum {
+    fn name(&self) -> &str {
+        "sum"
+    }
+
+    fn channels(&self) -> Vec<ChannelSpec> {
+        self.fields.iter().flat_map(|f| f.channels()).collect()
+    }
+
+    fn check(&self, particles: &Particles) -> Result<()> {
+        self.fields.iter().try_for_each(|f| f.check(particles))
+    }
+
+    fn accumulate(
+        &mut self,
+        ctx: &StepContext<'_>,
+        particles: &ParticleView<'_>,
+        channels: Channels<'_>,
+        out: &mut Accumulators<'_>,
+    ) -> Result<()> {
+        let mut start = 0;
+        for (field, &n) in self.fields.iter_mut().zip(&self.channel_counts) {
+            if start + n > channels.len() {
+                return Err(CoreError::ChannelMismatch {
+                    field: field.name().to_string(),
+                    expected: start + n,
+                    got: channels.len(),
+                });
+            }
+            field.accumulate(ctx, particles, channels.slice(start, n), out)?;
+            start += n;
+        }
+        Ok(())
+    }
+
+    fn particles_reordered(&mut self, new_to_old: &[u32]) {
+        for f in &mut self.fields {
+            f.particles_reordered(new_to_old);
+        }
+    }
+}

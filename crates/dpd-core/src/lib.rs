@@ -1,0 +1,35 @@
+//! # dpd-core
+//!
+//! The shared vocabulary of [dpdem](https://docs.rs/dpdem) and its DPD fluid:
+//!
+//! * [`Particles`]: structure-of-arrays storage with stable ids, species, mass and radius;
+//! * [`Domain`]: the box, a [`Boundary`] kind per axis, minimum image;
+//! * [`neighbor`]: the [`Neighbor`] trait with channels, linked-cell Verlet lists and a
+//!   brute-force reference;
+//! * [`ForceField`], [`PairKernel`] and the generic [`PairField`] adapter (Newton's third law,
+//!   rayon, deterministic accumulation), and [`ForceSum`] to compose fields;
+//! * [`dpd`]: the DPD kernel with its parameter helpers, and [`noise`]: counter-based pair noise;
+//! * [`init`]: random initial configurations.
+//!
+//! Units are DPD reduced units: fluid particle mass 1, fluid cutoff r_c = 1, energy k_BT.
+//! See `docs/architecture.md` and `docs/physics.md` in the repository.
+
+pub mod domain;
+pub mod dpd;
+pub mod error;
+pub mod force;
+pub mod init;
+pub mod neighbor;
+pub mod noise;
+pub mod pair;
+pub mod particles;
+
+/// The library's vector type (re-exported so a math-library change does not ripple to users).
+pub use glam::DVec3 as Vec3;
+
+pub use domain::{Boundary, Domain};
+pub use error::{CoreError, Result};
+pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext};
+pub use neighbor::{BruteForce, ChannelId, ChannelSpec, Groups, Neighbor, PairList, SpeciesSet, VerletList};
+pub use pair::{Pair, PairField, PairKernel, PairResult, Site};
+pub use particles::{ParticleInit, ParticleView, Particles, Species};

@@ -1,0 +1,150 @@
+//! The pair list every neighbour structure produces: compressed rows plus a reverse index.
+
+use std::ops::Range;
+
+/// Pairs in compressed-row form: row `i` holds the partners `j` of particle `i` (storage
+/// indices), each unordered pair once over the whole list.
+///
+/// The list also carries a parallel *schedule*: rows are cut into fixed blocks of
+/// [`PairList::BLOCK`] particles, and blocks are grouped into phases such that no two blocks of a
+/// phase touch the same particle (as row or partner). A force field may then process the blocks
+/// of a phase in parallel, scattering Newton's-third-law reactions directly, and every particle
+/// still receives its contributions in one fixed order (phase by phase, row by row), whatever
+/// the number of threads. Re-sorting particles by cell keeps phases few and wide.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct PairList {
+    offsets: Vec<u32>,
+    partners: Vec<u32>,
+    phase_offsets: Vec<u32>,
+    phase_blocks: Vec<u32>,
+}
+
+impl PairList {
+    /// Number of particles the list was built for.
+    pub fn particle_count(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.partners.len()
+    }
+
+    /// Whether the list holds no pair.
+    pub fn is_empty(&self) -> bool {
+        self.partners.is_empty()
+    }
+
+    /// Row start offsets (length particle_count + 1).
+    pub fn offsets(&self) -> &[u32] {
+        &self.offsets
+    }
+
+    /// Partner index of every slot.
+    pub fn partners(&self) -> &[u32] {
+        &self.partners
+    }
+
+    /// The slots of row `i`.
+    #[inline(always)]
+    pub fn row(&self, i: usize) -> Range<usize> {
+        self.offsets[i] as usize..self.offsets[i + 1] as usize
+    }
+
+    /// Particles per block of the parallel schedule.
+    pub const BLOCK: usize = 512;
+
+    /// Number of phases of the parallel schedule.
+    pub fn phase_count(&self) -> usize {
+        self.phase_offsets.len().saturating_sub(1)
+    }
+
+    /// The blocks of phase `p`: block `b` holds rows `b * BLOCK .. (b + 1) * BLOCK`. Blocks of one
+    /// phase touch disjoint particles.
+    pub fn phase(&self, p: usize) -> &[u32] {
+        &self.phase_blocks[self.phase_offsets[p] as usize..self.phase_offsets[p + 1] as usize]
+    }
+
+    /// Every pair as (row particle, partner).
+    pub fn iter(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        (0..self.particle_count()).flat_map(move |i| self.row(i).map(move |k| (i as u32, self.partners[k])))
+    }
+
+    /// Every pair as (smaller index, larger index), sorted: for comparing lists.
+    pub fn canonical_pairs(&self) -> Vec<(u32, u32)> {
+        let mut v: Vec<_> = self.iter().map(|(a, b)| (a.min(b), a.max(b))).collect();
+        v.sort_unstable();
+        v
+    }
+
+    /// Starts a new list for `n` particles, keeping allocations.
+    pub(crate) fn begin(&mut self, n: usize) {
+        self.offsets.clear();
+        self.offsets.reserve(n + 1);
+        self.offsets.push(0);
+        self.partners.clear();
+    }
+
+    /// Appends a partner to the current row.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, j: u32) {
+        self.partners.push(j);
+    }
+
+    /// The partner array, for builders that append rows in bulk.
+    #[inline(always)]
+    pub(crate) fn partners_mut(&mut self) -> &mut Vec<u32> {
+        &mut self.partners
+    }
+
+    /// Closes the current row.
+    #[inline(always)]
+    pub(crate) fn end_row(&mut self) {
+        self.offsets.push(self.partners.len() as u32);
+    }
+
+    /// Closes the list and builds the parallel schedule.
+    pub(crate) fn finish(&mut self) {
+        let n = self.particle_count();
+        let blocks = n.div_ceil(Self::BLOCK);
+        // What each block touches, as two index intervals: partners below the block (periodic
+        // wrap-around) and the block itself with everything above it. Empty interval = (MAX, 0).
+        let mut touched: Vec<[(u32, u32); 2]> = Vec::with_capacity(blocks);
+        for b in 0..blocks {
+            let (first, end) = (b * Self::BLOCK, ((b + 1) * Self::BLOCK).min(n));
+            let mut below = (u32::MAX, 0u32);
+            let mut above = (first as u32, end as u32 - 1);
+            for &j in &self.partners[self.offsets[first] as usize..self.offsets[end] as usize] {
+                if (j as usize) < first {
+                    below = (below.0.min(j), below.1.max(j));
+                } else {
+                    above.1 = above.1.max(j);
+                }
+            }
+            touched.push([below, above]);
+        }
+        // Greedy phases: a block joins the first phase none of whose blocks it overlaps.
+        let overlap = |a: (u32, u32), b: (u32, u32)| a.0 <= b.1 && b.0 <= a.1;
+        let mut phases: Vec<Vec<u32>> = Vec::new();
+        for b in 0..blocks {
+            let mine = touched[b];
+            let free = |phase: &Vec<u32>| {
+                phase.iter().all(|&o| {
+                    let other = touched[o as usize];
+                    mine.iter().all(|&m| other.iter().all(|&t| !overlap(m, t)))
+                })
+            };
+            match phases.iter_mut().find(|p| free(p)) {
+                Some(p) => p.push(b as u32),
+                None => phases.push(vec![b as u32]),
+            }
+        }
+        self.phase_offsets.clear();
+        self.phase_offsets.push(0);
+        self.phase_blocks.clear();
+        for p in phases {
+            self.phase_blocks.extend_from_slice(&p);
+            self.phase_offsets.push(self.phase_blocks.len() as u32);
+        }
+    }
+}

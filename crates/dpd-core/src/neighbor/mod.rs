@@ -1,0 +1,149 @@
+//! Neighbour search: which pairs of particles are close enough to interact.
+//!
+//! A [`Neighbor`] serves several *channels* at once. A channel is a pair of particle groups
+//! (by species) with its own cutoff, so a long solid-fluid range never inflates the cells the
+//! fluid-fluid search uses. Each channel's result is a [`PairList`]: every pair once, in an
+//! order that depends only on the particle configuration (never on the thread count).
+//!
+//! Implementations: [`VerletList`] (linked cells + Verlet list with a skin, rebuilt automatically
+//! when any particle moved more than half the skin) and [`BruteForce`] (O(N²), the reference
+//! the tests compare against).
+
+mod brute;
+mod cells;
+mod list;
+mod verlet;
+
+pub use brute::BruteForce;
+pub use cells::CellList;
+pub use list::PairList;
+pub use verlet::VerletList;
+
+use crate::domain::Domain;
+use crate::error::{require_positive, CoreError, Result};
+use crate::particles::{Particles, Species};
+
+/// A set of species, as a bit mask (species indices below 64).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SpeciesSet(pub u64);
+
+impl SpeciesSet {
+    /// Every species.
+    pub const ALL: SpeciesSet = SpeciesSet(u64::MAX);
+
+    /// The set holding the given species.
+    pub fn of(species: &[Species]) -> Self {
+        Self(species.iter().fold(0, |m, s| m | (1u64 << s.0)))
+    }
+
+    /// Whether `s` is in the set.
+    #[inline(always)]
+    pub fn contains(self, s: Species) -> bool {
+        s.0 < 64 && (self.0 >> s.0) & 1 == 1
+    }
+
+    /// Adds `s` to the set.
+    pub fn insert(&mut self, s: Species) {
+        self.0 |= 1u64 << s.0;
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+}
+
+/// Which particles a channel pairs up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Groups {
+    /// Every pair of distinct particles whose species are both in the set (each pair once).
+    Within(SpeciesSet),
+    /// Every pair (a, b) with a's species in the first set and b's in the second; the sets must
+    /// be disjoint. In the pair list, `a` is the row particle and `b` its partner.
+    Between(SpeciesSet, SpeciesSet),
+}
+
+/// What a force field asks of the neighbour structure: groups and interaction range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelSpec {
+    /// The particle groups paired.
+    pub groups: Groups,
+    /// The largest interaction distance the field needs (the structure may hand out pairs
+    /// farther apart, up to cutoff + skin; the field checks its own cutoff).
+    pub cutoff: f64,
+}
+
+impl ChannelSpec {
+    /// Pairs within one group.
+    pub fn within(set: SpeciesSet, cutoff: f64) -> Self {
+        Self { groups: Groups::Within(set), cutoff }
+    }
+
+    /// Pairs between two disjoint groups.
+    pub fn between(a: SpeciesSet, b: SpeciesSet, cutoff: f64) -> Self {
+        Self { groups: Groups::Between(a, b), cutoff }
+    }
+
+    /// Checks the cutoff and, for cross-group channels, that the groups are disjoint.
+    pub fn validate(&self, domain: &Domain) -> Result<()> {
+        require_positive("channel cutoff", self.cutoff)?;
+        domain.check_range(self.cutoff)?;
+        if let Groups::Between(a, b) = self.groups {
+            let common = a.0 & b.0;
+            if common != 0 {
+                return Err(CoreError::OverlappingGroups { species: common.trailing_zeros() as u16 });
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether a particle of species `s` can be the row particle of a pair.
+    #[inline(always)]
+    pub(crate) fn in_first(&self, s: Species) -> bool {
+        match self.groups {
+            Groups::Within(g) | Groups::Between(g, _) => g.contains(s),
+        }
+    }
+
+    /// Whether a particle of species `s` can be the partner of a pair.
+    #[inline(always)]
+    pub(crate) fn in_second(&self, s: Species) -> bool {
+        match self.groups {
+            Groups::Within(g) | Groups::Between(_, g) => g.contains(s),
+        }
+    }
+}
+
+/// Handle of a channel registered with a [`Neighbor`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ChannelId(pub usize);
+
+/// What an [`Neighbor::update`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct UpdateReport {
+    /// The pair lists were rebuilt.
+    pub rebuilt: bool,
+    /// Particles were re-sorted in storage; [`Neighbor::last_permutation`] tells how.
+    pub reordered: bool,
+}
+
+/// A neighbour structure serving several channels.
+pub trait Neighbor: Send {
+    /// Registers a channel and returns its handle. Fails if the cutoff does not fit the box.
+    fn add_channel(&mut self, spec: ChannelSpec, domain: &Domain) -> Result<ChannelId>;
+
+    /// Brings every channel's pair list up to date for the current positions, rebuilding when
+    /// needed. May wrap positions into the box and re-sort particles in storage.
+    fn update(&mut self, particles: &mut Particles, domain: &Domain) -> Result<UpdateReport>;
+
+    /// The current pairs of a channel. Pairs farther apart than the channel cutoff may be
+    /// included; every pair closer than it is.
+    fn pairs(&self, channel: ChannelId) -> &PairList;
+
+    /// When the last update re-sorted particles: `new_to_old[k]` is the old index of the particle
+    /// now at `k`.
+    fn last_permutation(&self) -> Option<&[u32]>;
+
+    /// Forces a rebuild at the next update (after positions were changed by hand).
+    fn invalidate(&mut self);
+}

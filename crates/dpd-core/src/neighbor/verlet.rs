@@ -1,0 +1,118 @@
+//! Verlet lists with a skin over linked cells, rebuilt automatically.
+
+use super::{CellList, ChannelId, ChannelSpec, Neighbor, PairList, UpdateReport};
+use crate::domain::Domain;
+use crate::error::{require_non_negative, Result};
+use crate::particles::Particles;
+use crate::Vec3;
+
+/// Linked-cell Verlet lists: each channel lists the pairs closer than cutoff + skin, and all
+/// channels are rebuilt when any particle has moved more than skin / 2 since the last build
+/// (so no pair within a cutoff is ever missed). At each rebuild positions are wrapped into the
+/// periodic box and, unless disabled, particles are re-sorted cell by cell for memory locality.
+/// A skin of 0 rebuilds at every update (a plain linked-cell search).
+#[derive(Debug, Clone)]
+pub struct VerletList {
+    skin: f64,
+    sort: bool,
+    channels: Vec<(ChannelSpec, PairList)>,
+    cells: CellList,
+    reference: Vec<Vec3>,
+    valid: bool,
+    permutation: Vec<u32>,
+    reordered: bool,
+    rebuilds: u64,
+}
+
+impl VerletList {
+    /// Verlet lists with the given skin (>= 0, same length unit as the cutoffs).
+    pub fn new(skin: f64) -> Result<Self> {
+        require_non_negative("skin", skin)?;
+        Ok(Self {
+            skin,
+            sort: true,
+            channels: Vec::new(),
+            cells: CellList::new(),
+            reference: Vec::new(),
+            valid: false,
+            permutation: Vec::new(),
+            reordered: false,
+            rebuilds: 0,
+        })
+    }
+
+    /// Keeps the storage order (no re-sorting at rebuilds).
+    pub fn without_sorting(mut self) -> Self {
+        self.sort = false;
+        self
+    }
+
+    /// The skin.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// How many times the lists have been built.
+    pub fn rebuild_count(&self) -> u64 {
+        self.rebuilds
+    }
+
+    fn needs_rebuild(&self, positions: &[Vec3]) -> bool {
+        if !self.valid || positions.len() != self.reference.len() {
+            return true;
+        }
+        let limit = 0.25 * self.skin * self.skin;
+        positions.iter().zip(&self.reference).any(|(x, x0)| (*x - *x0).length_squared() > limit)
+    }
+
+    fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {
+        particles.wrap_into(domain)?;
+        if self.sort {
+            if let Some(finest) = self.channels.iter().map(|(s, _)| s.cutoff).reduce(f64::min) {
+                self.cells.bin(particles.positions(), domain, finest + self.skin, |_| true);
+                self.permutation.clear();
+                self.permutation.extend_from_slice(self.cells.order());
+                particles.permute(&self.permutation);
+                self.reordered = true;
+            }
+        }
+        for (spec, list) in &mut self.channels {
+            self.cells.build(particles.positions(), particles.species(), domain, spec, spec.cutoff + self.skin, list);
+        }
+        self.reference.clear();
+        self.reference.extend_from_slice(particles.positions());
+        self.valid = true;
+        self.rebuilds += 1;
+        Ok(())
+    }
+}
+
+impl Neighbor for VerletList {
+    fn add_channel(&mut self, spec: ChannelSpec, domain: &Domain) -> Result<ChannelId> {
+        spec.validate(domain)?;
+        self.channels.push((spec, PairList::default()));
+        self.valid = false;
+        Ok(ChannelId(self.channels.len() - 1))
+    }
+
+    fn update(&mut self, particles: &mut Particles, domain: &Domain) -> Result<UpdateReport> {
+        self.reordered = false;
+        if self.skin > 0.0 && !self.needs_rebuild(particles.positions()) {
+            return Ok(UpdateReport::default());
+        }
+        self.rebuild(particles, domain)?;
+        Ok(UpdateReport { rebuilt: true, reordered: self.reordered })
+    }
+
+    fn pairs(&self, channel: ChannelId) -> &PairList {
+        &self.channels[channel.0].1
+    }
+
+    fn last_permutation(&self) -> Option<&[u32]> {
+        self.reordered.then_some(self.permutation.as_slice())
+    }
+
+    fn invalidate(&mut self) {
+        self.valid = false;
+    }
+}

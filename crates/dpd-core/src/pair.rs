@@ -1,0 +1,287 @@
+//! Pair kernels and the generic adapter that runs any kernel over a neighbour channel.
+
+use rayon::prelude::*;
+
+use crate::error::{CoreError, Result};
+use crate::force::{Accumulators, Channels, ForceField, StepContext};
+use crate::neighbor::{ChannelSpec, Groups, SpeciesSet};
+use crate::particles::{ParticleView, Particles, Species};
+use crate::Vec3;
+
+/// One particle of a pair, as a kernel sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Site {
+    /// Storage index (changes at re-sorts; do not key state on it).
+    pub index: usize,
+    /// Stable id.
+    pub id: u32,
+    /// Species.
+    pub species: Species,
+    /// Mass.
+    pub mass: f64,
+    /// Radius.
+    pub radius: f64,
+}
+
+impl Site {
+    /// The site of particle `index` of a view.
+    #[inline(always)]
+    pub fn of(view: &ParticleView<'_>, index: usize) -> Self {
+        Self {
+            index,
+            id: view.ids[index],
+            species: view.species[index],
+            mass: view.masses[index],
+            radius: view.radii[index],
+        }
+    }
+}
+
+/// What a pair kernel sees: minimum-image geometry and both particles' state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair {
+    /// x_i - x_j, minimum image.
+    pub r: Vec3,
+    /// |r| (> 0 and below the kernel's cutoff for this species pair).
+    pub dist: f64,
+    /// v_i - v_j (the velocities forces are evaluated with).
+    pub v: Vec3,
+    /// Particle i.
+    pub i: Site,
+    /// Particle j.
+    pub j: Site,
+}
+
+/// What a pair kernel returns.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairResult {
+    /// Force on i; j receives the opposite (Newton's third law is applied by the adapter).
+    pub force: Vec3,
+    /// Potential energy of the pair.
+    pub energy: f64,
+    /// Virial contribution r · F.
+    pub virial: f64,
+}
+
+/// A force law between two particles: a pure function of one pair's geometry and state.
+///
+/// Wrap it in a [`PairField`] to run it over a neighbour channel.
+pub trait PairKernel: Send + Sync {
+    /// Number of species the kernel's parameter table covers.
+    fn species_count(&self) -> u16;
+
+    /// Interaction range for a species pair; `None` = these species do not interact.
+    fn cutoff(&self, a: Species, b: Species) -> Option<f64>;
+
+    /// Called once per force evaluation before any pair (per-step keys, 1/√dt, ...).
+    fn begin_step(&mut self, _ctx: &StepContext<'_>) {}
+
+    /// The interaction of one pair closer than its cutoff.
+    fn evaluate(&self, pair: &Pair) -> PairResult;
+}
+
+/// Runs a [`PairKernel`] over one neighbour channel: each pair once, force on i and the opposite
+/// on j, in parallel with a deterministic accumulation order.
+///
+/// Work follows the pair list's schedule ([`crate::PairList::phase`]): fixed blocks of rows,
+/// grouped in phases whose blocks touch disjoint particles. Blocks of a phase run in parallel and
+/// scatter reactions directly; every particle receives its contributions in the same order for
+/// any thread count, and energy and virial are reduced in block order. Results are therefore
+/// bitwise identical for 1 or many threads.
+pub struct PairField<K> {
+    kernel: K,
+    name: String,
+    groups: Groups,
+    range: f64,
+    species_count: usize,
+    cutoff_squared: Vec<f64>,
+    block_sums: Vec<[f64; 2]>,
+}
+
+impl<K: PairKernel> PairField<K> {
+    /// Runs `kernel` over the pairs within the group of all species it lets interact.
+    pub fn new(kernel: K) -> Result<Self> {
+        let ns = kernel.species_count();
+        let mut set = SpeciesSet::default();
+        for a in 0..ns {
+            for b in 0..ns {
+                if kernel.cutoff(Species(a), Species(b)).is_some() {
+                    set.insert(Species(a));
+                }
+            }
+        }
+        Self::with_groups(kernel, Groups::Within(set))
+    }
+
+    /// Runs `kernel` over pairs between two disjoint groups only (e.g. solids and fluid).
+    pub fn between(kernel: K, first: SpeciesSet, second: SpeciesSet) -> Result<Self> {
+        Self::with_groups(kernel, Groups::Between(first, second))
+    }
+
+    fn with_groups(kernel: K, groups: Groups) -> Result<Self> {
+        let ns = kernel.species_count() as usize;
+        if ns > 64 {
+            return Err(CoreError::OutOfRange { field: "species_count", value: ns as f64, allowed: "<= 64" });
+        }
+        let mut cutoff_squared = vec![-1.0; ns * ns];
+        let mut range: f64 = 0.0;
+        for a in 0..ns {
+            for b in 0..ns {
+                if let Some(c) = kernel.cutoff(Species(a as u16), Species(b as u16)) {
+                    crate::error::require_positive("pair cutoff", c)?;
+                    cutoff_squared[a * ns + b] = c * c;
+                    range = range.max(c);
+                }
+            }
+        }
+        if range == 0.0 {
+            return Err(CoreError::OutOfRange {
+                field: "pair cutoff",
+                value: 0.0,
+                allowed: "> 0 for at least one species pair",
+            });
+        }
+        Ok(Self {
+            kernel,
+            name: std::any::type_name::<K>().rsplit("::").next().unwrap_or("pair").to_string(),
+            groups,
+            range,
+            species_count: ns,
+            cutoff_squared,
+            block_sums: Vec::new(),
+        })
+    }
+
+    /// Gives the field a name for messages.
+    pub fn named(mut self, name: impl Into<String>) -> Self {
+        self.name = name.into();
+        self
+    }
+
+    /// The kernel.
+    pub fn kernel(&self) -> &K {
+        &self.kernel
+    }
+
+    /// The largest cutoff over all species pairs.
+    pub fn range(&self) -> f64 {
+        self.range
+    }
+}
+
+/// A slice several threads write into at disjoint indices.
+struct DisjointWrites<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: threads only write disjoint indices (see `write`), so sharing the pointer is sound.
+unsafe impl<T: Send> Sync for DisjointWrites<T> {}
+
+impl<T> DisjointWrites<T> {
+    fn new(slice: &mut [T]) -> Self {
+        Self { ptr: slice.as_mut_ptr(), len: slice.len() }
+    }
+
+    /// Applies `change` to element `k`.
+    ///
+    /// # Safety
+    /// No other thread may access index `k` while this runs.
+    #[inline(always)]
+    unsafe fn update(&self, k: usize, change: impl FnOnce(&mut T)) {
+        assert!(k < self.len);
+        // SAFETY: in bounds (checked) and exclusive (the caller's contract).
+        change(unsafe { &mut *self.ptr.add(k) })
+    }
+}
+
+impl<K: PairKernel> ForceField for PairField<K> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn channels(&self) -> Vec<ChannelSpec> {
+        vec![ChannelSpec { groups: self.groups, cutoff: self.range }]
+    }
+
+    fn check(&self, particles: &Particles) -> Result<()> {
+        if particles.species_count() as usize > self.species_count {
+            return Err(CoreError::UnknownSpecies {
+                species: particles.species_count() - 1,
+                count: self.species_count as u16,
+                context: "a pair force field",
+            });
+        }
+        Ok(())
+    }
+
+    fn accumulate(
+        &mut self,
+        ctx: &StepContext<'_>,
+        p: &ParticleView<'_>,
+        channels: Channels<'_>,
+        out: &mut Accumulators<'_>,
+    ) -> Result<()> {
+        let list = channels.get(0).ok_or_else(|| CoreError::ChannelMismatch {
+            field: self.name.clone(),
+            expected: 1,
+            got: channels.len(),
+        })?;
+        self.kernel.begin_step(ctx);
+        let n = p.len();
+        const BLOCK: usize = crate::PairList::BLOCK;
+        self.block_sums.clear();
+        self.block_sums.resize(n.div_ceil(BLOCK), [0.0; 2]);
+        let kernel = &self.kernel;
+        let cut2 = &self.cutoff_squared;
+        let ns = self.species_count;
+        let domain = ctx.domain;
+        let partners = list.partners();
+        let forces = DisjointWrites::new(&mut out.force[..n]);
+        let sums = DisjointWrites::new(&mut self.block_sums);
+        let run_block = |block: usize| {
+            let (mut energy, mut virial) = (0.0, 0.0);
+            for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
+                let row = list.row(i);
+                if row.is_empty() {
+                    continue;
+                }
+                let (xi, vi) = (p.positions[i], p.velocities[i]);
+                let row_cut = &cut2[p.species[i].index() * ns..][..ns];
+                let site_i = Site::of(p, i);
+                let mut sum = Vec3::ZERO;
+                for &j in &partners[row] {
+                    let j = j as usize;
+                    let r = domain.minimum_image(xi - p.positions[j]);
+                    let r2 = r.length_squared();
+                    if r2 < row_cut[p.species[j].index()] {
+                        let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
+                        let res = kernel.evaluate(&pair);
+                        energy += res.energy;
+                        virial += res.virial;
+                        sum += res.force;
+                        // SAFETY: j is touched only by this block within the current phase.
+                        unsafe { forces.update(j, |f| *f -= res.force) };
+                    }
+                }
+                // SAFETY: row i belongs to this block.
+                unsafe { forces.update(i, |f| *f += sum) };
+            }
+            // SAFETY: one entry per block.
+            unsafe { sums.update(block, |s| *s = [energy, virial]) };
+        };
+        for phase in 0..list.phase_count() {
+            let blocks = list.phase(phase);
+            if blocks.len() == 1 {
+                run_block(blocks[0] as usize);
+            } else {
+                blocks.par_iter().for_each(|&b| run_block(b as usize));
+            }
+        }
+        for s in &self.block_sums {
+            out.energy += s[0];
+            out.virial += s[1];
+        }
+        Ok(())
+    }
+}

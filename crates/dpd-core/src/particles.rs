@@ -1,0 +1,408 @@
+//! Structure-of-arrays particle storage with stable ids.
+//!
+//! Storage order changes when the neighbour structure re-sorts particles by cell; the stable id of a
+//! particle never changes and is what pair noise and per-pair state are keyed on.
+
+use crate::error::{require_non_negative, require_positive, CoreError, Result};
+use crate::Vec3;
+
+/// A species (particle type) index, `0..species_count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub struct Species(pub u16);
+
+impl Species {
+    /// The index as `usize`, for parameter tables.
+    #[inline(always)]
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// The initial state of one particle, for [`Particles::push`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParticleInit {
+    /// Species index.
+    pub species: Species,
+    /// Position.
+    pub position: Vec3,
+    /// Velocity.
+    pub velocity: Vec3,
+    /// Mass, in fluid-particle masses (> 0).
+    pub mass: f64,
+    /// Physical radius (0 for point-like fluid particles; grains use it).
+    pub radius: f64,
+}
+
+impl ParticleInit {
+    /// A particle of unit mass and zero radius at rest at `position`.
+    pub fn new(species: Species, position: Vec3) -> Self {
+        Self { species, position, velocity: Vec3::ZERO, mass: 1.0, radius: 0.0 }
+    }
+
+    /// Sets the velocity.
+    pub fn velocity(mut self, velocity: Vec3) -> Self {
+        self.velocity = velocity;
+        self
+    }
+
+    /// Sets the mass.
+    pub fn mass(mut self, mass: f64) -> Self {
+        self.mass = mass;
+        self
+    }
+
+    /// Sets the radius.
+    pub fn radius(mut self, radius: f64) -> Self {
+        self.radius = radius;
+        self
+    }
+}
+
+/// Read-only per-particle arrays handed to force fields, in storage order.
+///
+/// `velocities` is the velocity the forces are to be evaluated with (the predicted velocity of the
+/// modified velocity-Verlet scheme), which is not always the stored one.
+#[derive(Debug, Clone, Copy)]
+pub struct ParticleView<'a> {
+    /// Stable ids.
+    pub ids: &'a [u32],
+    /// Species.
+    pub species: &'a [Species],
+    /// Positions.
+    pub positions: &'a [Vec3],
+    /// Velocities to evaluate velocity-dependent forces with.
+    pub velocities: &'a [Vec3],
+    /// Masses.
+    pub masses: &'a [f64],
+    /// Radii.
+    pub radii: &'a [f64],
+}
+
+impl ParticleView<'_> {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+}
+
+/// Particle storage: one array per quantity, all of the same length.
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    species_count: u16,
+    ids: Vec<u32>,
+    species: Vec<Species>,
+    positions: Vec<Vec3>,
+    velocities: Vec<Vec3>,
+    forces: Vec<Vec3>,
+    masses: Vec<f64>,
+    inverse_masses: Vec<f64>,
+    radii: Vec<f64>,
+    index_of_id: Vec<u32>,
+    scratch_vec3: Vec<Vec3>,
+    scratch_f64: Vec<f64>,
+}
+
+impl Particles {
+    /// Empty storage for a system with `species_count` species (at least 1).
+    pub fn new(species_count: u16) -> Result<Self> {
+        if species_count == 0 {
+            return Err(CoreError::OutOfRange { field: "species_count", value: 0.0, allowed: ">= 1" });
+        }
+        Ok(Self { species_count, ..Self::default() })
+    }
+
+    /// Adds a particle and returns its stable id (ids are handed out 0, 1, 2, ... in push order).
+    ///
+    /// ```
+    /// use dpd_core::{ParticleInit, Particles, Species, Vec3};
+    /// let mut p = Particles::new(1).unwrap();
+    /// let id = p.push(ParticleInit::new(Species(0), Vec3::new(1.0, 2.0, 3.0))).unwrap();
+    /// assert_eq!(id, 0);
+    /// assert!(p.push(ParticleInit::new(Species(4), Vec3::ZERO)).is_err()); // unknown species
+    /// ```
+    pub fn push(&mut self, init: ParticleInit) -> Result<u32> {
+        let id = u32::try_from(self.ids.len()).map_err(|_| CoreError::OutOfRange {
+            field: "particle count",
+            value: self.ids.len() as f64,
+            allowed: "< 2^32",
+        })?;
+        if init.species.0 >= self.species_count {
+            return Err(CoreError::UnknownSpecies {
+                species: init.species.0,
+                count: self.species_count,
+                context: "the particle storage",
+            });
+        }
+        check_vec(id, "position", init.position)?;
+        check_vec(id, "velocity", init.velocity)?;
+        require_positive("mass", init.mass)?;
+        require_non_negative("radius", init.radius)?;
+        self.ids.push(id);
+        self.species.push(init.species);
+        self.positions.push(init.position);
+        self.velocities.push(init.velocity);
+        self.forces.push(Vec3::ZERO);
+        self.masses.push(init.mass);
+        self.inverse_masses.push(1.0 / init.mass);
+        self.radii.push(init.radius);
+        self.index_of_id.push(self.ids.len() as u32 - 1);
+        Ok(id)
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// Number of species this storage accepts.
+    pub fn species_count(&self) -> u16 {
+        self.species_count
+    }
+
+    /// Stable ids in storage order.
+    pub fn ids(&self) -> &[u32] {
+        &self.ids
+    }
+
+    /// Species in storage order.
+    pub fn species(&self) -> &[Species] {
+        &self.species
+    }
+
+    /// Positions in storage order.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// Mutable positions (re-checked by [`Particles::validate`] before a run).
+    pub fn positions_mut(&mut self) -> &mut [Vec3] {
+        &mut self.positions
+    }
+
+    /// Velocities in storage order.
+    pub fn velocities(&self) -> &[Vec3] {
+        &self.velocities
+    }
+
+    /// Mutable velocities.
+    pub fn velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.velocities
+    }
+
+    /// Total force on each particle from the last force evaluation.
+    pub fn forces(&self) -> &[Vec3] {
+        &self.forces
+    }
+
+    /// Masses.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// Reciprocal masses.
+    pub fn inverse_masses(&self) -> &[f64] {
+        &self.inverse_masses
+    }
+
+    /// Radii.
+    pub fn radii(&self) -> &[f64] {
+        &self.radii
+    }
+
+    /// Current storage index of the particle with stable id `id`.
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        self.index_of_id.get(id as usize).map(|&i| i as usize)
+    }
+
+    /// A read-only view for force evaluation, with the stored velocities.
+    pub fn view(&self) -> ParticleView<'_> {
+        ParticleView {
+            ids: &self.ids,
+            species: &self.species,
+            positions: &self.positions,
+            velocities: &self.velocities,
+            masses: &self.masses,
+            radii: &self.radii,
+        }
+    }
+
+    /// Wraps positions into the box along periodic axes and checks that every particle lies
+    /// inside along closed ones.
+    pub fn wrap_into(&mut self, domain: &crate::Domain) -> Result<()> {
+        for (&id, x) in self.ids.iter().zip(&mut self.positions) {
+            *x = domain.wrap(*x);
+            domain.check_inside(id, *x)?;
+        }
+        Ok(())
+    }
+
+    /// Splits the storage into a view for force evaluation (with `velocities` in place of the
+    /// stored ones when given; same length required) and the force array to accumulate into.
+    pub fn split_for_forces<'a>(&'a mut self, velocities: Option<&'a [Vec3]>) -> (ParticleView<'a>, &'a mut [Vec3]) {
+        let forces = &mut self.forces;
+        let velocities = match velocities {
+            Some(v) => {
+                assert_eq!(v.len(), self.ids.len(), "predicted velocity array has the wrong length");
+                v
+            }
+            None => &self.velocities,
+        };
+        let view = ParticleView {
+            ids: &self.ids,
+            species: &self.species,
+            positions: &self.positions,
+            velocities,
+            masses: &self.masses,
+            radii: &self.radii,
+        };
+        (view, forces)
+    }
+
+    /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
+    pub fn integration_arrays(&mut self) -> (&mut [Vec3], &mut [Vec3], &[Vec3], &[f64]) {
+        (&mut self.positions, &mut self.velocities, &self.forces, &self.inverse_masses)
+    }
+
+    /// Checks every particle's state for NaN/inf, non-positive mass and unknown species.
+    pub fn validate(&self) -> Result<()> {
+        for i in 0..self.len() {
+            let id = self.ids[i];
+            check_vec(id, "position", self.positions[i])?;
+            check_vec(id, "velocity", self.velocities[i])?;
+            if !(self.masses[i].is_finite() && self.masses[i] > 0.0) {
+                return Err(CoreError::OutOfRange { field: "mass", value: self.masses[i], allowed: "finite and > 0" });
+            }
+            if self.species[i].0 >= self.species_count {
+                return Err(CoreError::UnknownSpecies {
+                    species: self.species[i].0,
+                    count: self.species_count,
+                    context: "the particle storage",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Reorders storage so that new index `k` holds the particle previously at `new_to_old[k]`.
+    /// `new_to_old` must be a permutation of `0..len`.
+    pub fn permute(&mut self, new_to_old: &[u32]) {
+        assert_eq!(new_to_old.len(), self.len(), "permutation has the wrong length");
+        gather(&mut self.positions, &mut self.scratch_vec3, new_to_old);
+        gather(&mut self.velocities, &mut self.scratch_vec3, new_to_old);
+        gather(&mut self.forces, &mut self.scratch_vec3, new_to_old);
+        gather(&mut self.masses, &mut self.scratch_f64, new_to_old);
+        gather(&mut self.inverse_masses, &mut self.scratch_f64, new_to_old);
+        gather(&mut self.radii, &mut self.scratch_f64, new_to_old);
+        let ids: Vec<u32> = new_to_old.iter().map(|&o| self.ids[o as usize]).collect();
+        let species: Vec<Species> = new_to_old.iter().map(|&o| self.species[o as usize]).collect();
+        self.ids = ids;
+        self.species = species;
+        for (k, &id) in self.ids.iter().enumerate() {
+            self.index_of_id[id as usize] = k as u32;
+        }
+    }
+
+    /// Total momentum Σ m v.
+    pub fn total_momentum(&self) -> Vec3 {
+        self.masses.iter().zip(&self.velocities).map(|(&m, &v)| m * v).sum()
+    }
+
+    /// Total kinetic energy Σ ½ m v².
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.masses.iter().zip(&self.velocities).map(|(&m, v)| m * v.length_squared()).sum::<f64>()
+    }
+
+    /// A 64-bit hash of every particle's position and velocity bits, taken in stable-id order (so it
+    /// does not depend on storage order). Equal hashes mean bitwise-equal states.
+    pub fn state_hash(&self) -> u64 {
+        let mut h = 0x243f_6a88_85a3_08d3_u64;
+        for &index in &self.index_of_id {
+            let i = index as usize;
+            for v in [self.positions[i], self.velocities[i]] {
+                for c in v.to_array() {
+                    h = crate::noise::mix64(h ^ c.to_bits());
+                }
+            }
+        }
+        h
+    }
+}
+
+fn check_vec(id: u32, field: &'static str, value: Vec3) -> Result<()> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(CoreError::NonFinite { id, field, value })
+    }
+}
+
+fn gather<T: Copy>(data: &mut Vec<T>, scratch: &mut Vec<T>, new_to_old: &[u32]) {
+    scratch.clear();
+    scratch.extend(new_to_old.iter().map(|&o| data[o as usize]));
+    std::mem::swap(data, scratch);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn three() -> Particles {
+        let mut p = Particles::new(2).unwrap();
+        for k in 0..3 {
+            let x = k as f64;
+            p.push(ParticleInit::new(Species(k % 2), Vec3::splat(x)).velocity(Vec3::X * x).mass(1.0 + x)).unwrap();
+        }
+        p
+    }
+
+    #[test]
+    fn permute_keeps_ids_with_their_state() {
+        let mut p = three();
+        let before = p.state_hash();
+        p.permute(&[2, 0, 1]);
+        assert_eq!(p.ids(), &[2, 0, 1]);
+        assert_eq!(p.positions()[0], Vec3::splat(2.0));
+        assert_eq!(p.masses()[0], 3.0);
+        assert_eq!(p.species()[0], Species(0));
+        assert_eq!(p.index_of(2), Some(0));
+        assert_eq!(p.state_hash(), before);
+    }
+
+    #[test]
+    fn invalid_particles_are_rejected() {
+        let mut p = Particles::new(1).unwrap();
+        let nan = Vec3::new(f64::NAN, 0.0, 0.0);
+        assert!(matches!(
+            p.push(ParticleInit::new(Species(0), nan)),
+            Err(CoreError::NonFinite { field: "position", .. })
+        ));
+        assert!(matches!(
+            p.push(ParticleInit::new(Species(0), Vec3::ZERO).velocity(nan)),
+            Err(CoreError::NonFinite { field: "velocity", .. })
+        ));
+        assert!(matches!(
+            p.push(ParticleInit::new(Species(0), Vec3::ZERO).mass(0.0)),
+            Err(CoreError::OutOfRange { field: "mass", .. })
+        ));
+        assert!(matches!(p.push(ParticleInit::new(Species(1), Vec3::ZERO)), Err(CoreError::UnknownSpecies { .. })));
+        assert!(Particles::new(0).is_err());
+        assert!(p.is_empty());
+    }
+
+    #[test]
+    fn validate_catches_nan_written_through_mut_access() {
+        let mut p = three();
+        p.velocities_mut()[1].y = f64::INFINITY;
+        assert!(matches!(p.validate(), Err(CoreError::NonFinite { id: 1, field: "velocity", .. })));
+    }
+}

@@ -1,0 +1,284 @@
+//! The simulation driver: particles, box, force fields, neighbour structure and time stepping.
+
+use dpd_core::{
+    Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, StepContext, Vec3, VerletList,
+};
+
+use crate::error::SimError;
+use crate::observables;
+use crate::scheme::VelocityVerlet;
+
+/// Builds a [`Simulation`]; `time_step` and `seed` are required.
+pub struct SimulationBuilder {
+    particles: Particles,
+    domain: Domain,
+    dt: Option<f64>,
+    lambda: f64,
+    seed: Option<u64>,
+    skin: f64,
+    neighbor: Option<Box<dyn Neighbor>>,
+    forces: ForceSum,
+}
+
+impl SimulationBuilder {
+    /// The time step Δt (> 0), required.
+    pub fn time_step(mut self, dt: f64) -> Self {
+        self.dt = Some(dt);
+        self
+    }
+
+    /// λ of the modified velocity-Verlet scheme (default 0.5 = plain velocity-Verlet).
+    pub fn lambda(mut self, lambda: f64) -> Self {
+        self.lambda = lambda;
+        self
+    }
+
+    /// The master seed of all stochastic forces, required.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = Some(seed);
+        self
+    }
+
+    /// The Verlet skin of the default neighbour structure (default 0.5).
+    pub fn skin(mut self, skin: f64) -> Self {
+        self.skin = skin;
+        self
+    }
+
+    /// Uses another neighbour structure than the default [`VerletList`].
+    pub fn neighbor(mut self, neighbor: impl Neighbor + 'static) -> Self {
+        self.neighbor = Some(Box::new(neighbor));
+        self
+    }
+
+    /// Adds a force field (fields are summed, in the order added).
+    pub fn force(mut self, field: impl ForceField + 'static) -> Self {
+        self.forces.push(Box::new(field));
+        self
+    }
+
+    /// Adds a boxed force field.
+    pub fn boxed_force(mut self, field: Box<dyn ForceField>) -> Self {
+        self.forces.push(field);
+        self
+    }
+
+    /// Validates everything and builds the neighbour lists.
+    pub fn build(self) -> Result<Simulation, SimError> {
+        let dt = self.dt.ok_or(SimError::Missing { setting: "time_step" })?;
+        let seed = self.seed.ok_or(SimError::Missing { setting: "seed" })?;
+        let scheme = VelocityVerlet::new(dt, self.lambda)?;
+        let mut particles = self.particles;
+        particles.validate()?;
+        self.forces.check(&particles)?;
+        let mut neighbor = match self.neighbor {
+            Some(n) => n,
+            None => Box::new(VerletList::new(self.skin)?),
+        };
+        let channel_ids = self
+            .forces
+            .channels()
+            .into_iter()
+            .map(|spec| neighbor.add_channel(spec, &self.domain))
+            .collect::<Result<Vec<ChannelId>, _>>()?;
+        let mut forces = self.forces;
+        if !channel_ids.is_empty() {
+            let report = neighbor.update(&mut particles, &self.domain)?;
+            if let Some(perm) = neighbor.last_permutation().filter(|_| report.reordered) {
+                forces.particles_reordered(perm);
+            }
+        }
+        let predicted = if scheme.needs_prediction() { vec![Vec3::ZERO; particles.len()] } else { Vec::new() };
+        Ok(Simulation {
+            particles,
+            domain: self.domain,
+            neighbor,
+            forces,
+            channel_ids,
+            scheme,
+            step: 0,
+            seed,
+            predicted,
+            energy: 0.0,
+            virial: 0.0,
+            forces_current: false,
+        })
+    }
+}
+
+/// A running simulation.
+///
+/// ```
+/// use dpd_core::{dpd::{DpdKernel, DpdPair}, init, Domain, PairField};
+/// use integrator::Simulation;
+///
+/// let domain = Domain::periodic_cube(5.0).unwrap();
+/// let fluid = init::random_fluid(&domain, 3.0, 1.0, 1).unwrap();
+/// let dpd = PairField::new(DpdKernel::fluid(DpdPair::new(25.0, 4.5, 1.0).unwrap(), 1.0).unwrap()).unwrap();
+/// let mut sim = Simulation::builder(fluid, domain).time_step(0.04).seed(1).force(dpd).build().unwrap();
+/// sim.run(10).unwrap();
+/// assert_eq!(sim.step(), 10);
+/// ```
+pub struct Simulation {
+    particles: Particles,
+    domain: Domain,
+    neighbor: Box<dyn Neighbor>,
+    forces: ForceSum,
+    channel_ids: Vec<ChannelId>,
+    scheme: VelocityVerlet,
+    step: u64,
+    seed: u64,
+    predicted: Vec<Vec3>,
+    energy: f64,
+    virial: f64,
+    forces_current: bool,
+}
+
+impl Simulation {
+    /// Starts building a simulation of `particles` in `domain`.
+    pub fn builder(particles: Particles, domain: Domain) -> SimulationBuilder {
+        SimulationBuilder {
+            particles,
+            domain,
+            dt: None,
+            lambda: 0.5,
+            seed: None,
+            skin: 0.5,
+            neighbor: None,
+            forces: ForceSum::new(),
+        }
+    }
+
+    /// Advances `steps` steps.
+    pub fn run(&mut self, steps: u64) -> Result<(), SimError> {
+        for _ in 0..steps {
+            self.advance()?;
+        }
+        Ok(())
+    }
+
+    /// Advances one step.
+    pub fn advance(&mut self) -> Result<(), SimError> {
+        if !self.forces_current {
+            self.compute_forces()?;
+        }
+        let dt = self.scheme.dt();
+        {
+            let (x, v, f, inv_m) = self.particles.integration_arrays();
+            for i in 0..x.len() {
+                v[i] += (0.5 * dt * inv_m[i]) * f[i];
+                x[i] += dt * v[i];
+            }
+        }
+        self.step += 1;
+        self.forces_current = false;
+        let report = self.neighbor.update(&mut self.particles, &self.domain)?;
+        if report.reordered {
+            if let Some(perm) = self.neighbor.last_permutation() {
+                self.forces.particles_reordered(perm);
+            }
+        }
+        self.compute_forces()?;
+        let step = self.step;
+        let ids = self.particles.ids().to_owned();
+        let (x, v, f, inv_m) = self.particles.integration_arrays();
+        for i in 0..x.len() {
+            v[i] += (0.5 * dt * inv_m[i]) * f[i];
+            if !(v[i].is_finite() && x[i].is_finite()) {
+                let (quantity, value) = if x[i].is_finite() { ("velocity", v[i]) } else { ("position", x[i]) };
+                return Err(SimError::BlowUp { step, id: ids[i], quantity, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// Evaluates all force fields for the current configuration (at step [`Simulation::step`]).
+    fn compute_forces(&mut self) -> Result<(), SimError> {
+        let dt = self.scheme.dt();
+        let predicted = if self.scheme.needs_prediction() {
+            let shift = (self.scheme.lambda() - 0.5) * dt;
+            self.predicted.resize(self.particles.len(), Vec3::ZERO);
+            let (v, f, inv_m) = (self.particles.velocities(), self.particles.forces(), self.particles.inverse_masses());
+            for (i, p) in self.predicted.iter_mut().enumerate() {
+                *p = v[i] + (shift * inv_m[i]) * f[i];
+            }
+            Some(self.predicted.as_slice())
+        } else {
+            None
+        };
+        let (view, force) = self.particles.split_for_forces(predicted);
+        force.fill(Vec3::ZERO);
+        let mut out = Accumulators { force, energy: 0.0, virial: 0.0 };
+        let ctx = StepContext { step: self.step, dt, seed: self.seed, domain: &self.domain };
+        let channels = Channels::new(self.neighbor.as_ref(), &self.channel_ids);
+        self.forces.accumulate(&ctx, &view, channels, &mut out)?;
+        self.energy = out.energy;
+        self.virial = out.virial;
+        self.forces_current = true;
+        Ok(())
+    }
+
+    /// The particles (storage order may change at neighbour rebuilds; ids do not).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Mutable access to the particles; the neighbour lists are rebuilt and forces recomputed
+    /// before the next step.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.neighbor.invalidate();
+        self.forces_current = false;
+        &mut self.particles
+    }
+
+    /// The box.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+
+    /// Steps taken.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time, step x Δt.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.scheme.dt()
+    }
+
+    /// The time-stepping scheme.
+    pub fn scheme(&self) -> VelocityVerlet {
+        self.scheme
+    }
+
+    /// The master seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The neighbour structure.
+    pub fn neighbor(&self) -> &dyn Neighbor {
+        self.neighbor.as_ref()
+    }
+
+    /// Potential energy of the last force evaluation.
+    pub fn potential_energy(&self) -> f64 {
+        self.energy
+    }
+
+    /// Virial W = Σ r_ij · F_ij of the last force evaluation (all fields, all force parts).
+    pub fn virial(&self) -> f64 {
+        self.virial
+    }
+
+    /// Kinetic temperature (see [`observables::kinetic_temperature`]).
+    pub fn temperature(&self) -> f64 {
+        observables::kinetic_temperature(&self.particles)
+    }
+
+    /// Pressure p = (2 K + W) / 3V from the kinetic energy K and the full virial W (conservative,
+    /// dissipative and random parts, like LAMMPS `compute pressure` with `pair dpd`).
+    pub fn pressure(&self) -> f64 {
+        observables::virial_pressure(self.particles.kinetic_energy(), self.virial, self.domain.volume())
+    }
+}

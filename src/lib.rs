@@ -1,0 +1,48 @@
+//! # dpdem
+//!
+//! Coupled Dissipative Particle Dynamics (the fluid) and Discrete Element Method (the grains)
+//! simulation, built for the sedimentation of micrometre Al and HDPE powders in ethanol toward
+//! functionally graded materials.
+//!
+//! This facade re-exports the workspace crates:
+//!
+//! * [`core`] (crate `dpd-core`): particles, box, neighbour channels, the [`ForceField`] and
+//!   [`PairKernel`] traits and the DPD fluid;
+//! * [`integrator`]: the modified velocity-Verlet scheme, the [`Simulation`] driver, observables;
+//! * [`dem`], [`coupling`], [`sedimentation`]: the grains, the solid-liquid forces and the FGM
+//!   workflow (in progress).
+//!
+//! ```
+//! use dpdem::prelude::*;
+//!
+//! let domain = Domain::periodic_cube(6.0)?;
+//! let particles = init::random_fluid(&domain, 3.0, 1.0, 42)?;
+//! let fluid = PairField::new(DpdKernel::fluid(DpdPair::new(25.0, 4.5, 1.0)?, 1.0)?)?;
+//! let mut sim = Simulation::builder(particles, domain)
+//!     .time_step(0.04)
+//!     .seed(42)
+//!     .force(fluid)
+//!     .build()?;
+//! sim.run(20)?;
+//! assert!(sim.particles().total_momentum().length() < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub use coupling;
+pub use dem_contact as dem;
+pub use dpd_core as core;
+pub use integrator;
+pub use sedimentation;
+
+pub use dpd_core::{ForceField, PairKernel};
+pub use integrator::Simulation;
+
+/// The names most programs need.
+pub mod prelude {
+    pub use dpd_core::dpd::{DpdKernel, DpdPair};
+    pub use dpd_core::{
+        init, Boundary, ChannelSpec, CoreError, Domain, ForceField, ForceSum, Neighbor, Pair, PairField, PairKernel,
+        PairResult, ParticleInit, Particles, Species, SpeciesSet, Vec3, VerletList,
+    };
+    pub use integrator::{observables, SimError, Simulation};
+}
