@@ -7,11 +7,11 @@
 //! With `--json`, stdout gets exactly one JSON object; progress and logs go to stderr.
 //! `particle_steps_per_second` counts only the time spent stepping (not sampling observables).
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use clap::{Parser, ValueEnum};
 use dpdem::core::noise::NoiseDistribution;
-use dpdem::integrator::observables::{BlockAverage, RadialDistribution};
+use dpdem::integrator::observables::{RadialDistribution, ThermoSampler};
 use dpdem::prelude::*;
 
 #[derive(Parser, Debug)]
@@ -105,37 +105,27 @@ fn run(args: &Args, threads: usize) -> Result<(), BoxError> {
         "dpd_fluid: N = {n}, L = {}, rho = {}, a = {}, gamma = {}, kT = {}, dt = {}, lambda = {}, {threads} thread(s)",
         args.edge, args.density, args.a, args.gamma, args.kt, args.dt, args.lambda
     );
-    let mut stepping = Duration::ZERO;
-    let mut timed = |sim: &mut Simulation, steps: u64| -> Result<(), SimError> {
-        let t0 = Instant::now();
-        sim.run(steps)?;
-        stepping += t0.elapsed();
-        Ok(())
-    };
-    timed(&mut sim, args.equilibrate)?;
+    let t0 = Instant::now();
+    sim.run(args.equilibrate)?;
+    let equilibration = t0.elapsed();
     eprintln!("equilibrated {} steps: T = {:.4}, p = {:.4}", args.equilibrate, sim.temperature(), sim.pressure());
-    let (mut temperature, mut pressure) = (BlockAverage::new(), BlockAverage::new());
-    let mut rdf = RadialDistribution::new(3.0f64.min(args.edge / 2.0), 300)?;
-    let every = args.sample_every.max(1);
-    let report = (args.steps / 10).max(every);
-    let mut done = 0;
-    while done < args.steps {
-        let chunk = every.min(args.steps - done);
-        timed(&mut sim, chunk)?;
-        done += chunk;
-        temperature.push(sim.temperature());
-        pressure.push(sim.pressure());
-        if args.rdf_every > 0 && done % args.rdf_every == 0 {
-            rdf.sample(sim.particles(), sim.domain())?;
-        }
-        if done % report == 0 {
+    let rdf = RadialDistribution::new(3.0f64.min(args.edge / 2.0), 300)?;
+    let mut sampler = ThermoSampler::new(args.sample_every, args.rdf_every, rdf);
+    let report = (args.steps / 10).max(1);
+    let mut next = report;
+    sampler.run(&mut sim, args.steps, |done, sim| {
+        if done >= next {
             eprintln!("step {done}/{}: T = {:.4}, p = {:.4}", args.steps, sim.temperature(), sim.pressure());
+            next += report;
         }
-    }
+    })?;
+    let stepping = equilibration + sampler.stepping_time();
+    let (temperature, pressure) = (&sampler.temperature, &sampler.pressure);
     let blocks = 20.min(temperature.len());
     let t = temperature.estimate(blocks)?;
     let p = pressure.estimate(blocks)?;
-    let (peak_r, peak_g) = rdf.first_peak();
+    let (peak_r, peak_g) = sampler.rdf.fitted_peak(0.05);
+    let (bin_r, bin_g) = sampler.rdf.highest_bin();
     let momentum = sim.particles().total_momentum().length();
     let rate = n as f64 * (args.equilibrate + args.steps) as f64 / stepping.as_secs_f64();
     let hash = format!("{:016x}", sim.particles().state_hash());
@@ -148,7 +138,7 @@ fn run(args: &Args, threads: usize) -> Result<(), BoxError> {
             "temperature": t.mean, "temperature_err": t.error,
             "pressure": p.mean, "pressure_err": p.error,
             "pressure_includes": "kinetic + conservative + dissipative + random virial",
-            "rdf_peak_r": peak_r, "rdf_peak_g": peak_g,
+            "rdf_peak_r": peak_r, "rdf_peak_g": peak_g, "rdf_highest_bin_r": bin_r, "rdf_highest_bin_g": bin_g,
             "momentum": momentum, "momentum_per_particle": momentum / n as f64,
             "particle_steps_per_second": rate, "state_hash": hash,
         });

@@ -125,8 +125,9 @@ impl RadialDistribution {
                 self.counts[b] += 2.0;
             }
         }
+        // Pairs per ideal-gas shell: N (N - 1) / V, as LAMMPS `compute rdf` normalises.
         let n = particles.len() as f64;
-        self.density_sum += n * n / domain.volume();
+        self.density_sum += n * (n - 1.0) / domain.volume();
         self.samples += 1;
         Ok(())
     }
@@ -147,7 +148,115 @@ impl RadialDistribution {
     }
 
     /// Position and height of the highest bin.
-    pub fn first_peak(&self) -> (f64, f64) {
+    pub fn highest_bin(&self) -> (f64, f64) {
         self.g().into_iter().fold((0.0, 0.0), |best, p| if p.1 > best.1 { p } else { best })
+    }
+
+    /// Position and height of the main peak from a least-squares parabola through the bins
+    /// within `half_width` of the highest bin (less biased by bin noise than the highest bin).
+    pub fn fitted_peak(&self, half_width: f64) -> (f64, f64) {
+        let g = self.g();
+        let (r_max, g_max) = self.highest_bin();
+        let near: Vec<(f64, f64)> = g.into_iter().filter(|(r, _)| (r - r_max).abs() <= half_width).collect();
+        // Normal equations of g = c0 + c1 u + c2 u², u = r - r_max.
+        let mut m = [[0.0f64; 3]; 3];
+        let mut b = [0.0f64; 3];
+        for &(r, y) in &near {
+            let u = r - r_max;
+            let powers = [1.0, u, u * u];
+            for row in 0..3 {
+                b[row] += powers[row] * y;
+                for col in 0..3 {
+                    m[row][col] += powers[row] * powers[col];
+                }
+            }
+        }
+        match solve3(m, b) {
+            Some([c0, c1, c2]) if c2 < 0.0 && near.len() >= 3 => {
+                let u = -c1 / (2.0 * c2);
+                (r_max + u, c0 + c1 * u + c2 * u * u)
+            }
+            _ => (r_max, g_max),
+        }
+    }
+}
+
+/// Solves a 3 x 3 linear system by Cramer's rule; `None` if singular.
+fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(m);
+    if d.abs() < 1e-300 {
+        return None;
+    }
+    let mut x = [0.0; 3];
+    for (k, xk) in x.iter_mut().enumerate() {
+        let mut mk = m;
+        for row in 0..3 {
+            mk[row][k] = b[row];
+        }
+        *xk = det(mk) / d;
+    }
+    Some(x)
+}
+
+/// Samples temperature, pressure and g(r) along a run: the measurement loop of a fluid
+/// validation, shared by the examples and the tests.
+#[derive(Debug, Clone)]
+pub struct ThermoSampler {
+    every: u64,
+    rdf_every: u64,
+    /// Kinetic temperature series.
+    pub temperature: BlockAverage,
+    /// Pressure series (kinetic + full virial).
+    pub pressure: BlockAverage,
+    /// Radial distribution function.
+    pub rdf: RadialDistribution,
+    stepping: std::time::Duration,
+}
+
+impl ThermoSampler {
+    /// Samples T and p every `every` steps (>= 1) and g(r) every `rdf_every` steps (0 = never).
+    pub fn new(every: u64, rdf_every: u64, rdf: RadialDistribution) -> Self {
+        Self {
+            every: every.max(1),
+            rdf_every,
+            temperature: BlockAverage::new(),
+            pressure: BlockAverage::new(),
+            rdf,
+            stepping: std::time::Duration::ZERO,
+        }
+    }
+
+    /// Advances `sim` by `steps` steps, sampling along the way; `progress` is called after every
+    /// sample with the number of steps done.
+    pub fn run(
+        &mut self,
+        sim: &mut crate::Simulation,
+        steps: u64,
+        mut progress: impl FnMut(u64, &crate::Simulation),
+    ) -> Result<(), crate::SimError> {
+        let mut done = 0;
+        while done < steps {
+            let chunk = self.every.min(steps - done);
+            let t0 = std::time::Instant::now();
+            sim.run(chunk)?;
+            self.stepping += t0.elapsed();
+            done += chunk;
+            self.temperature.push(sim.temperature());
+            self.pressure.push(sim.pressure());
+            if self.rdf_every > 0 && sim.step() % self.rdf_every == 0 {
+                self.rdf.sample(sim.particles(), sim.domain())?;
+            }
+            progress(done, sim);
+        }
+        Ok(())
+    }
+
+    /// Wall time spent stepping (not sampling) so far.
+    pub fn stepping_time(&self) -> std::time::Duration {
+        self.stepping
     }
 }

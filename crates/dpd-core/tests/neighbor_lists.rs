@@ -1,0 +1,193 @@
+//! Cell and Verlet lists against the brute-force reference on random boxes: several sizes,
+//! densities, cutoffs and boundary kinds, with particles on the box faces, species groups,
+//! cross-group channels and boxes too small for a half stencil.
+
+use dpd_core::neighbor::{CellList, ChannelSpec, Groups, PairList, SpeciesSet};
+use dpd_core::{Boundary, BruteForce, Domain, Neighbor, ParticleInit, Particles, Species, Vec3, VerletList};
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Random particles of three species; some sit exactly on the lower faces, some just below the upper ones.
+fn random_particles(domain: &Domain, n: usize, seed: u64) -> Particles {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut p = Particles::new(3).unwrap();
+    let (lo, len) = (domain.lo(), domain.lengths());
+    for k in 0..n {
+        let mut u = Vec3::new(rng.random(), rng.random(), rng.random());
+        match k % 10 {
+            0 => u.x = 0.0,
+            1 => u.y = 1.0 - 1e-12,
+            2 => u.z = 0.0,
+            _ => {}
+        }
+        p.push(ParticleInit::new(Species((k % 3) as u16), lo + u * len)).unwrap();
+    }
+    p
+}
+
+fn brute(p: &Particles, domain: &Domain, spec: &ChannelSpec) -> Vec<(u32, u32)> {
+    let mut list = PairList::default();
+    BruteForce::build(p, domain, spec, &mut list);
+    list.canonical_pairs()
+}
+
+fn cells(p: &Particles, domain: &Domain, spec: &ChannelSpec) -> Vec<(u32, u32)> {
+    let mut list = PairList::default();
+    CellList::new().build(p.positions(), p.species(), domain, spec, spec.cutoff, &mut list);
+    list.canonical_pairs()
+}
+
+fn domain_of(edges: Vec3, closed_z: bool) -> Domain {
+    let z = if closed_z { Boundary::Closed } else { Boundary::Periodic };
+    Domain::new(
+        Vec3::new(-1.0, 2.0, 0.5),
+        Vec3::new(-1.0, 2.0, 0.5) + edges,
+        [Boundary::Periodic, Boundary::Periodic, z],
+    )
+    .unwrap()
+}
+
+fn groups() -> impl Strategy<Value = Groups> {
+    prop_oneof![
+        Just(Groups::Within(SpeciesSet::ALL)),
+        Just(Groups::Within(SpeciesSet::of(&[Species(0), Species(2)]))),
+        Just(Groups::Between(SpeciesSet::of(&[Species(1)]), SpeciesSet::of(&[Species(0), Species(2)]))),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Linked cells give exactly the brute-force pair set.
+    #[test]
+    fn cell_list_equals_brute_force(ex in 2.0..9.0f64, ey in 2.0..9.0f64, ez in 2.0..9.0f64,
+                                    density in 0.5..4.0f64, cutoff in 0.3..1.0f64, closed_z in any::<bool>(),
+                                    groups in groups(), seed in any::<u64>()) {
+        let domain = domain_of(Vec3::new(ex, ey, ez), closed_z);
+        let n = (density * domain.volume()) as usize;
+        let p = random_particles(&domain, n, seed);
+        let spec = ChannelSpec { groups, cutoff };
+        prop_assert_eq!(cells(&p, &domain, &spec), brute(&p, &domain, &spec));
+    }
+
+    /// The Verlet list (with skin and re-sorting) holds every pair within the cutoff after the
+    /// particles moved, rebuilding when needed, and never lists a pair twice.
+    #[test]
+    fn verlet_list_covers_brute_force_after_moves(edge in 3.0..8.0f64, skin in 0.0..0.6f64, seed in any::<u64>()) {
+        let domain = Domain::periodic_cube(edge).unwrap();
+        let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
+        let spec = ChannelSpec::within(SpeciesSet::ALL, 1.0);
+        let mut verlet = VerletList::new(skin).unwrap();
+        let id = verlet.add_channel(spec, &domain).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 1);
+        for round in 0..6 {
+            verlet.update(&mut p, &domain).unwrap();
+            let listed = verlet.pairs(id).canonical_pairs();
+            let mut dedup = listed.clone();
+            dedup.dedup();
+            prop_assert_eq!(dedup.len(), listed.len(), "a pair is listed twice");
+            let exact = brute(&p, &domain, &spec);
+            let missing: Vec<_> = exact.iter().filter(|q| listed.binary_search(q).is_err()).collect();
+            prop_assert!(missing.is_empty(), "round {}: {} pairs missing", round, missing.len());
+            // Move every particle by up to 0.2 in each direction.
+            for x in p.positions_mut() {
+                *x += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.4;
+            }
+        }
+    }
+}
+
+#[test]
+fn verlet_skips_rebuild_for_small_moves_and_rebuilds_for_large_ones() {
+    let domain = Domain::periodic_cube(6.0).unwrap();
+    let mut p = random_particles(&domain, 500, 9);
+    let mut verlet = VerletList::new(0.4).unwrap();
+    verlet.add_channel(ChannelSpec::within(SpeciesSet::ALL, 1.0), &domain).unwrap();
+    assert!(verlet.update(&mut p, &domain).unwrap().rebuilt);
+    p.positions_mut()[3].x += 0.19;
+    assert!(!verlet.update(&mut p, &domain).unwrap().rebuilt);
+    p.positions_mut()[3].x += 0.02;
+    let report = verlet.update(&mut p, &domain).unwrap();
+    assert!(report.rebuilt && report.reordered);
+    assert_eq!(verlet.rebuild_count(), 2);
+    let perm = verlet.last_permutation().unwrap();
+    let mut sorted = perm.to_vec();
+    sorted.sort_unstable();
+    assert_eq!(sorted, (0..500).collect::<Vec<u32>>());
+}
+
+#[test]
+fn small_periodic_boxes_use_the_full_stencil_correctly() {
+    // Two and one cells along some axes: offsets -1 and +1 alias; each pair must still appear once.
+    for edges in [Vec3::new(2.0, 2.5, 7.0), Vec3::new(2.0, 2.0, 2.0), Vec3::new(5.9, 2.1, 3.0)] {
+        let domain = Domain::periodic(edges).unwrap();
+        let p = random_particles(&domain, 200, 4);
+        for cutoff in [0.7, 1.0] {
+            let spec = ChannelSpec::within(SpeciesSet::ALL, cutoff);
+            assert_eq!(cells(&p, &domain, &spec), brute(&p, &domain, &spec), "edges {edges}");
+        }
+    }
+}
+
+#[test]
+fn a_long_cross_group_cutoff_leaves_the_fluid_channel_alone() {
+    // Species 1 = a few "solids" with a 3.0 range to the fluid; the fluid-fluid channel keeps r_c = 1.
+    let domain = Domain::periodic_cube(8.0).unwrap();
+    let p = random_particles(&domain, 1500, 21);
+    let fluid = SpeciesSet::of(&[Species(0), Species(2)]);
+    let solid = SpeciesSet::of(&[Species(1)]);
+    let mut verlet = VerletList::new(0.3).unwrap();
+    let mut q = p.clone();
+    let ff = verlet.add_channel(ChannelSpec::within(fluid, 1.0), &domain).unwrap();
+    let sf = verlet.add_channel(ChannelSpec::between(solid, fluid, 3.0), &domain).unwrap();
+    verlet.update(&mut q, &domain).unwrap();
+    let fluid_pairs = verlet.pairs(ff).canonical_pairs();
+    // Within 1.0 + skin only: nothing in the fluid list is farther than 1.3.
+    for &(a, b) in &fluid_pairs {
+        let d = domain.minimum_image(q.positions()[a as usize] - q.positions()[b as usize]).length();
+        assert!(d < 1.3 + 1e-12);
+    }
+    assert_eq!(
+        brute(&q, &domain, &ChannelSpec::between(solid, fluid, 3.0)).len(),
+        verlet
+            .pairs(sf)
+            .iter()
+            .filter(|&(a, b)| {
+                domain.minimum_image(q.positions()[a as usize] - q.positions()[b as usize]).length() < 3.0
+            })
+            .count()
+    );
+    for (a, b) in verlet.pairs(sf).iter() {
+        assert_eq!(q.species()[a as usize], Species(1));
+        assert_ne!(q.species()[b as usize], Species(1));
+    }
+}
+
+#[test]
+fn bad_channels_are_rejected() {
+    let domain = Domain::periodic(Vec3::new(10.0, 1.9, 10.0)).unwrap();
+    let mut verlet = VerletList::new(0.3).unwrap();
+    assert!(matches!(
+        verlet.add_channel(ChannelSpec::within(SpeciesSet::ALL, 1.0), &domain),
+        Err(dpd_core::CoreError::BoxTooSmall { axis: 'y', .. })
+    ));
+    let cube = Domain::periodic_cube(10.0).unwrap();
+    let overlapping = ChannelSpec::between(SpeciesSet::of(&[Species(0)]), SpeciesSet::ALL, 1.0);
+    assert!(matches!(
+        verlet.add_channel(overlapping, &cube),
+        Err(dpd_core::CoreError::OverlappingGroups { species: 0 })
+    ));
+    assert!(verlet.add_channel(ChannelSpec::within(SpeciesSet::ALL, 0.0), &cube).is_err());
+    assert!(VerletList::new(-0.1).is_err());
+}
+
+#[test]
+fn particles_outside_a_closed_axis_are_an_error() {
+    let domain = domain_of(Vec3::splat(5.0), true);
+    let mut p = random_particles(&domain, 50, 2);
+    p.positions_mut()[7].z = domain.hi().z + 0.5;
+    let mut verlet = VerletList::new(0.3).unwrap();
+    verlet.add_channel(ChannelSpec::within(SpeciesSet::ALL, 1.0), &domain).unwrap();
+    assert!(matches!(verlet.update(&mut p, &domain), Err(dpd_core::CoreError::OutsideBox { id: 7, axis: 'z', .. })));
+}

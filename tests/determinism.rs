@@ -1,0 +1,23 @@
+//! Bitwise determinism: the same seed gives the same final state for 1 and 2 threads and for
+//! repeated runs; another seed gives another state.
+
+mod common;
+use common::fluid;
+
+fn final_hash(threads: usize, seed: u64) -> u64 {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        // 8,000 particles: several blocks per phase, so two threads really share the work.
+        let mut sim = fluid(20.0, 1.0, 25.0, 0.04, 0.65, seed);
+        sim.run(300).unwrap();
+        sim.particles().state_hash()
+    })
+}
+
+#[test]
+fn same_state_for_any_thread_count_and_run() {
+    let one = final_hash(1, 5);
+    assert_eq!(one, final_hash(2, 5), "1 and 2 threads differ");
+    assert_eq!(one, final_hash(2, 5), "two runs with the same seed differ");
+    assert_ne!(one, final_hash(1, 6), "another seed gives the same state");
+}
