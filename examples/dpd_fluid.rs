@@ -140,7 +140,7 @@ fn run(args: &Args, threads: usize) -> Result<(), BoxError> {
             "pressure_includes": "kinetic + conservative + dissipative + random virial",
             "rdf_peak_r": peak_r, "rdf_peak_g": peak_g, "rdf_highest_bin_r": bin_r, "rdf_highest_bin_g": bin_g,
             "momentum": momentum, "momentum_per_particle": momentum / n as f64,
-            "particle_steps_per_second": rate, "state_hash": hash,
+            "particle_steps_per_second": rate, "neighbor_rebuilds": sim.neighbor().rebuild_count(), "state_hash": hash,
         });
         println!("{out}");
     } else {

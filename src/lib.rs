@@ -46,3 +46,8 @@ pub mod prelude {
     };
     pub use integrator::{observables, SimError, Simulation};
 }
+
+/// The README's code blocks, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -9,6 +9,7 @@ use crate::particles::Particles;
 #[derive(Debug, Default, Clone)]
 pub struct BruteForce {
     channels: Vec<(ChannelSpec, PairList)>,
+    builds: u64,
 }
 
 impl BruteForce {
@@ -51,6 +52,7 @@ impl Neighbor for BruteForce {
         for (spec, list) in &mut self.channels {
             Self::build(particles, domain, spec, list);
         }
+        self.builds += 1;
         Ok(UpdateReport { rebuilt: true, reordered: false })
     }
 
@@ -63,4 +65,8 @@ impl Neighbor for BruteForce {
     }
 
     fn invalidate(&mut self) {}
+
+    fn rebuild_count(&self) -> u64 {
+        self.builds
+    }
 }

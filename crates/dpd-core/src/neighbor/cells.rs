@@ -1,13 +1,28 @@
-//! Linked cells: particles binned into cells at least as wide as the search radius, so every
-//! partner of a particle lies in its own or an adjacent cell.
+//! Linked cells: particles binned into cells of edge at least radius / reach, so every partner
+//! of a particle lies within `reach` cells of its own along each axis.
+//!
+//! The stencil is scanned in *strips*: the cells of one (y, z) row that a particle's stencil
+//! covers are consecutive in memory, so each strip is one contiguous range of particles. With
+//! reach 2 (cells of about half the radius) a row particle scans 13 strips covering about 58 %
+//! of the volume a 27-cell stencil of radius-sized cells covers.
 
 use super::{ChannelSpec, Groups, PairList};
 use crate::domain::Domain;
 use crate::particles::Species;
 use crate::Vec3;
 
+/// A contiguous run of cells `first..=last` (linear indices) seen through one image `shift`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Strip {
+    first: usize,
+    last: usize,
+    shift: Vec3,
+    /// The strip starts at the row particle's own cell: scan only the slots after it.
+    after_self: bool,
+}
+
 /// A reusable cell grid. [`CellList::build`] bins the partner group of a channel and scans the
-/// 27-cell (or, within one group, 13 + 1 half) stencil of every row particle.
+/// stencil of every row particle (the forward half when pairing one group with itself).
 #[derive(Debug, Clone, Default)]
 pub struct CellList {
     dims: [usize; 3],
@@ -15,10 +30,8 @@ pub struct CellList {
     cell_start: Vec<u32>,
     members: Vec<u32>,
     member_positions: Vec<Vec3>,
-    cell_of: Vec<u32>,
     slot_of: Vec<u32>,
-    offsets: Vec<[i32; 3]>,
-    neighbour_cells: Vec<(usize, Vec3)>,
+    strips: Vec<Strip>,
 }
 
 const NOT_BINNED: u32 = u32::MAX;
@@ -41,14 +54,15 @@ impl CellList {
         }
         let cells = self.dims[0] * self.dims[1] * self.dims[2];
         let n = positions.len();
-        self.cell_of.clear();
-        self.cell_of.resize(n, NOT_BINNED);
+        self.slot_of.clear();
+        self.slot_of.resize(n, NOT_BINNED);
         self.cell_start.clear();
         self.cell_start.resize(cells + 1, 0);
+        // First pass: the cell of every kept particle (parked in slot_of), counts per cell.
         for (i, &x) in positions.iter().enumerate() {
             if keep(i) {
                 let c = self.cell_index(self.cell_coords(domain, domain.wrap(x)));
-                self.cell_of[i] = c as u32;
+                self.slot_of[i] = c as u32;
                 self.cell_start[c + 1] += 1;
             }
         }
@@ -60,10 +74,9 @@ impl CellList {
         self.members.resize(binned, 0);
         self.member_positions.clear();
         self.member_positions.resize(binned, Vec3::ZERO);
-        self.slot_of.clear();
-        self.slot_of.resize(n, NOT_BINNED);
         let mut fill = self.cell_start[..cells].to_vec();
-        for (i, &c) in self.cell_of.iter().enumerate() {
+        for i in 0..n {
+            let c = self.slot_of[i];
             if c != NOT_BINNED {
                 let slot = fill[c as usize] as usize;
                 fill[c as usize] += 1;
@@ -79,6 +92,27 @@ impl CellList {
         &self.members
     }
 
+    /// The cell edge [`CellList::build`] uses for a search radius: radius / 2 when every periodic
+    /// axis holds at least 5 such cells, else the radius itself.
+    pub fn cell_size(domain: &Domain, radius: f64) -> f64 {
+        radius / Self::stencil_reach(domain, radius).0 as f64
+    }
+
+    /// Stencil reach in cells, and whether offsets alias on some periodic axis. Reach 2 needs 5
+    /// cells along every periodic axis, reach 1 needs 3; with fewer, -1 and +1 reach the same
+    /// cell, and the search visits each neighbouring cell once with the minimum image and j > i.
+    fn stencil_reach(domain: &Domain, radius: f64) -> (usize, bool) {
+        let cells_along = |k: usize, reach: f64| (domain.lengths()[k] * reach / radius).floor() as usize;
+        let fits = |reach: usize| (0..3).all(|k| !domain.is_periodic(k) || cells_along(k, reach as f64) > 2 * reach);
+        if fits(2) {
+            (2, false)
+        } else if fits(1) {
+            (1, false)
+        } else {
+            (1, true)
+        }
+    }
+
     /// Builds the list of pairs of `spec` closer than `radius` (the Verlet list passes
     /// cutoff + skin). Positions may lie outside the periodic box: they are wrapped for binning.
     pub fn build(
@@ -90,17 +124,15 @@ impl CellList {
         radius: f64,
         out: &mut PairList,
     ) {
-        self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
+        let (reach, aliased) = Self::stencil_reach(domain, radius);
+        self.bin(positions, domain, radius / reach as f64, |i| spec.in_second(species[i]));
         let within = matches!(spec.groups, Groups::Within(_));
-        // The half stencil and the per-cell image shifts need at least three cells along every
-        // periodic axis, so that the offsets -1 and +1 reach different cells. Otherwise scan each
-        // neighbouring cell once, keep j > i, and take the minimum image of every candidate.
-        let degenerate = (0..3).any(|k| domain.is_periodic(k) && self.dims[k] < 3);
-        let half = within && !degenerate;
-        self.make_stencil(domain, half);
+        let half = within && !aliased;
+        // Without the half stencil, a within-group pair is seen from both sides: keep j > i.
+        let ordered = within && !half;
         let r2 = radius * radius;
         let n = positions.len();
-        let mut neighbours = std::mem::take(&mut self.neighbour_cells);
+        let mut strips = std::mem::take(&mut self.strips);
         let mut cached_cell = usize::MAX;
         out.begin(n);
         for i in 0..n {
@@ -109,29 +141,27 @@ impl CellList {
                 let ci = self.cell_coords(domain, xi);
                 let cell = self.cell_index(ci);
                 if cell != cached_cell {
-                    self.neighbours_of(domain, ci, &mut neighbours);
+                    self.stencil_strips(domain, ci, reach as i32, half, aliased, &mut strips);
                     cached_cell = cell;
                 }
-                for &(c, shift) in &neighbours {
-                    let mut first = self.cell_start[c] as usize;
-                    let last = self.cell_start[c + 1] as usize;
-                    if half && c == cell {
-                        first = self.slot_of[i] as usize + 1;
-                    }
+                for strip in &strips {
+                    let first = if strip.after_self {
+                        self.slot_of[i] as usize + 1
+                    } else {
+                        self.cell_start[strip.first] as usize
+                    };
+                    let last = self.cell_start[strip.last + 1] as usize;
                     // Branch-free compaction: write every candidate, advance only on a hit.
                     let partners = out.partners_mut();
                     let base = partners.len();
-                    partners.resize(base + (last - first), 0);
+                    partners.resize(base + last.saturating_sub(first), 0);
                     let buffer = &mut partners[base..];
                     let mut hits = 0;
-                    for slot in first..last {
-                        let mut d = self.member_positions[slot] + shift - xi;
-                        if degenerate {
-                            d = domain.minimum_image(d);
-                        }
-                        let j = self.members[slot];
+                    let origin = xi - strip.shift;
+                    for (&x, &j) in self.member_positions[first..last].iter().zip(&self.members[first..last]) {
+                        let d = if aliased { domain.minimum_image(x - origin) } else { x - origin };
                         buffer[hits] = j;
-                        let keep = (d.length_squared() < r2) & (half | !within | (j as usize > i));
+                        let keep = (d.length_squared() < r2) & (!ordered | (j as usize > i));
                         hits += keep as usize;
                     }
                     partners.truncate(base + hits);
@@ -140,55 +170,84 @@ impl CellList {
             out.end_row();
         }
         out.finish();
-        self.neighbour_cells = neighbours;
+        self.strips = strips;
     }
 
-    fn make_stencil(&mut self, domain: &Domain, half: bool) {
-        self.offsets.clear();
-        let range = |k: usize| -> Vec<i32> {
-            if domain.is_periodic(k) && self.dims[k] < 3 {
-                (0..self.dims[k] as i32).collect()
+    /// The strips of the stencil of cell `c`: every (y, z) row offset within `reach` (the forward
+    /// half when `half`), each split where it wraps around a periodic x boundary.
+    fn stencil_strips(
+        &self,
+        domain: &Domain,
+        c: [usize; 3],
+        reach: i32,
+        half: bool,
+        aliased: bool,
+        out: &mut Vec<Strip>,
+    ) {
+        out.clear();
+        let len = domain.lengths();
+        // Along an aliased periodic axis, visit each cell of the axis once.
+        let span = |k: usize| -> (i32, i32) {
+            if aliased && domain.is_periodic(k) && self.dims[k] < 3 {
+                (-(c[k] as i32), self.dims[k] as i32 - 1 - c[k] as i32)
             } else {
-                vec![-1, 0, 1]
+                (-reach, reach)
             }
         };
-        let (rx, ry, rz) = (range(0), range(1), range(2));
-        for &dz in &rz {
-            for &dy in &ry {
-                for &dx in &rx {
-                    let forward = dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0)));
-                    if !half || forward {
-                        self.offsets.push([dx, dy, dz]);
+        let (zs, ys, xs) = (span(2), span(1), span(0));
+        for dz in zs.0..=zs.1 {
+            for dy in ys.0..=ys.1 {
+                let forward = dz > 0 || (dz == 0 && dy >= 0);
+                if half && !forward {
+                    continue;
+                }
+                let (Some((y, sy)), Some((z, sz))) =
+                    (self.wrap_axis(domain, 1, c[1], dy), self.wrap_axis(domain, 2, c[2], dz))
+                else {
+                    continue;
+                };
+                let own_row = half && dz == 0 && dy == 0;
+                let x_from = if own_row { 0 } else { xs.0 };
+                // Split the x range into runs that share one wrap.
+                let mut dx = x_from;
+                while dx <= xs.1 {
+                    let Some((x0, sx)) = self.wrap_axis(domain, 0, c[0], dx) else {
+                        dx += 1;
+                        continue;
+                    };
+                    let mut run_end = dx;
+                    while run_end < xs.1 {
+                        match self.wrap_axis(domain, 0, c[0], run_end + 1) {
+                            Some((x1, s1)) if s1 == sx && x1 == x0 + (run_end + 1 - dx) as usize => run_end += 1,
+                            _ => break,
+                        }
                     }
+                    let x1 = x0 + (run_end - dx) as usize;
+                    let shift = Vec3::new(sx as f64 * len.x, sy as f64 * len.y, sz as f64 * len.z);
+                    out.push(Strip {
+                        first: self.cell_index([x0, y, z]),
+                        last: self.cell_index([x1, y, z]),
+                        shift: if aliased { Vec3::ZERO } else { shift },
+                        after_self: own_row && dx == 0,
+                    });
+                    dx = run_end + 1;
                 }
             }
         }
     }
 
-    /// The stencil cells of cell `c` with the image shift to add to their members' positions.
-    fn neighbours_of(&self, domain: &Domain, c: [usize; 3], out: &mut Vec<(usize, Vec3)>) {
-        out.clear();
-        let len = domain.lengths();
-        'offsets: for o in &self.offsets {
-            let mut n = [0usize; 3];
-            let mut shift = Vec3::ZERO;
-            for k in 0..3 {
-                let m = self.dims[k] as i32;
-                let mut v = c[k] as i32 + o[k];
-                if v < 0 || v >= m {
-                    if !domain.is_periodic(k) {
-                        continue 'offsets;
-                    }
-                    // Wrapped: the member is seen through the image on this side.
-                    let wraps = v.div_euclid(m);
-                    v -= wraps * m;
-                    if self.dims[k] >= 3 {
-                        shift[k] = wraps as f64 * len[k];
-                    }
-                }
-                n[k] = v as usize;
-            }
-            out.push((self.cell_index(n), shift));
+    /// Cell coordinate `c + d` along `axis` with its image count, or `None` past a closed face.
+    #[inline(always)]
+    fn wrap_axis(&self, domain: &Domain, axis: usize, c: usize, d: i32) -> Option<(usize, i32)> {
+        let m = self.dims[axis] as i32;
+        let v = c as i32 + d;
+        if (0..m).contains(&v) {
+            Some((v as usize, 0))
+        } else if domain.is_periodic(axis) {
+            let wraps = v.div_euclid(m);
+            Some(((v - wraps * m) as usize, wraps))
+        } else {
+            None
         }
     }
 

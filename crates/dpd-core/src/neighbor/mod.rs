@@ -146,4 +146,7 @@ pub trait Neighbor: Send {
 
     /// Forces a rebuild at the next update (after positions were changed by hand).
     fn invalidate(&mut self);
+
+    /// How many times the pair lists have been built so far.
+    fn rebuild_count(&self) -> u64;
 }

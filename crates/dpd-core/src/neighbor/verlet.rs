@@ -52,11 +52,6 @@ impl VerletList {
         self.skin
     }
 
-    /// How many times the lists have been built.
-    pub fn rebuild_count(&self) -> u64 {
-        self.rebuilds
-    }
-
     fn needs_rebuild(&self, positions: &[Vec3]) -> bool {
         if !self.valid || positions.len() != self.reference.len() {
             return true;
@@ -69,7 +64,8 @@ impl VerletList {
         particles.wrap_into(domain)?;
         if self.sort {
             if let Some(finest) = self.channels.iter().map(|(s, _)| s.cutoff).reduce(f64::min) {
-                self.cells.bin(particles.positions(), domain, finest + self.skin, |_| true);
+                let cell = CellList::cell_size(domain, finest + self.skin);
+                self.cells.bin(particles.positions(), domain, cell, |_| true);
                 self.permutation.clear();
                 self.permutation.extend_from_slice(self.cells.order());
                 particles.permute(&self.permutation);
@@ -114,5 +110,9 @@ impl Neighbor for VerletList {
 
     fn invalidate(&mut self) {
         self.valid = false;
+    }
+
+    fn rebuild_count(&self) -> u64 {
+        self.rebuilds
     }
 }
