@@ -120,11 +120,13 @@ impl Domain {
             if self.is_periodic(k) {
                 let l = self.length[k];
                 let mut u = x[k] - self.lo[k];
-                u -= l * (u / l).floor();
-                if u >= l {
-                    u = 0.0;
+                if !(0.0..l).contains(&u) {
+                    u -= l * (u / l).floor();
+                    if u >= l {
+                        u = 0.0;
+                    }
+                    x[k] = self.lo[k] + u;
                 }
-                x[k] = self.lo[k] + u;
             }
         }
         x

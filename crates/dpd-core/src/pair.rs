@@ -95,6 +95,8 @@ pub struct PairField<K> {
     range: f64,
     species_count: usize,
     cutoff_squared: Vec<f64>,
+    /// Some(r_c²) when every species pair interacts with the same cutoff (no per-pair lookup).
+    uniform_cutoff_squared: Option<f64>,
     block_sums: Vec<[f64; 2]>,
 }
 
@@ -141,6 +143,8 @@ impl<K: PairKernel> PairField<K> {
                 allowed: "> 0 for at least one species pair",
             });
         }
+        let first = cutoff_squared[0];
+        let uniform_cutoff_squared = (first > 0.0 && cutoff_squared.iter().all(|&c| c == first)).then_some(first);
         Ok(Self {
             kernel,
             name: std::any::type_name::<K>().rsplit("::").next().unwrap_or("pair").to_string(),
@@ -148,6 +152,7 @@ impl<K: PairKernel> PairField<K> {
             range,
             species_count: ns,
             cutoff_squared,
+            uniform_cutoff_squared,
             block_sums: Vec::new(),
         })
     }
@@ -234,6 +239,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
         self.block_sums.resize(n.div_ceil(BLOCK), [0.0; 2]);
         let kernel = &self.kernel;
         let cut2 = &self.cutoff_squared;
+        let uniform = self.uniform_cutoff_squared;
         let ns = self.species_count;
         let domain = ctx.domain;
         let partners = list.partners();
@@ -254,7 +260,11 @@ impl<K: PairKernel> ForceField for PairField<K> {
                     let j = j as usize;
                     let r = domain.minimum_image(xi - p.positions[j]);
                     let r2 = r.length_squared();
-                    if r2 < row_cut[p.species[j].index()] {
+                    let c2 = match uniform {
+                        Some(c2) => c2,
+                        None => row_cut[p.species[j].index()],
+                    };
+                    if r2 < c2 {
                         let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
                         let res = kernel.evaluate(&pair);
                         energy += res.energy;

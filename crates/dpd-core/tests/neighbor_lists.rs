@@ -74,14 +74,15 @@ proptest! {
     /// The Verlet list (with skin and re-sorting) holds every pair within the cutoff after the
     /// particles moved, rebuilding when needed, and never lists a pair twice.
     #[test]
-    fn verlet_list_covers_brute_force_after_moves(edge in 3.0..8.0f64, skin in 0.0..0.6f64, seed in any::<u64>()) {
+    fn verlet_list_covers_brute_force_after_moves(edge in 3.0..8.0f64, skin in 0.0..0.6f64, step in 0.01..0.4f64,
+                                                 seed in any::<u64>()) {
         let domain = Domain::periodic_cube(edge).unwrap();
         let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
         let spec = ChannelSpec::within(SpeciesSet::ALL, 1.0);
         let mut verlet = VerletList::new(skin).unwrap();
         let id = verlet.add_channel(spec, &domain).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 1);
-        for round in 0..6 {
+        for round in 0..8 {
             verlet.update(&mut p, &domain).unwrap();
             let listed = verlet.pairs(id).canonical_pairs();
             let mut dedup = listed.clone();
@@ -90,9 +91,10 @@ proptest! {
             let exact = brute(&p, &domain, &spec);
             let missing: Vec<_> = exact.iter().filter(|q| listed.binary_search(q).is_err()).collect();
             prop_assert!(missing.is_empty(), "round {}: {} pairs missing", round, missing.len());
-            // Move every particle by up to 0.2 in each direction.
+            // Move every particle by up to `step` / 2 along each axis: small steps leave the
+            // lists in place for several rounds, large ones force rebuilds.
             for x in p.positions_mut() {
-                *x += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.4;
+                *x += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * step;
             }
         }
     }
@@ -105,9 +107,12 @@ fn verlet_skips_rebuild_for_small_moves_and_rebuilds_for_large_ones() {
     let mut verlet = VerletList::new(0.4).unwrap();
     verlet.add_channel(ChannelSpec::within(SpeciesSet::ALL, 1.0), &domain).unwrap();
     assert!(verlet.update(&mut p, &domain).unwrap().rebuilt);
-    p.positions_mut()[3].x += 0.19;
+    // One particle may move almost the whole skin while the others stand still...
+    p.positions_mut()[3].x += 0.39;
     assert!(!verlet.update(&mut p, &domain).unwrap().rebuilt);
-    p.positions_mut()[3].x += 0.02;
+    // ...but two moving by 0.2 and 0.21 together exceed it.
+    p.positions_mut()[3].x -= 0.19;
+    p.positions_mut()[8].y -= 0.21;
     let report = verlet.update(&mut p, &domain).unwrap();
     assert!(report.rebuilt && report.reordered);
     assert_eq!(verlet.rebuild_count(), 2);

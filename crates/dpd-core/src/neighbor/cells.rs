@@ -134,6 +134,8 @@ impl CellList {
         let n = positions.len();
         let mut strips = std::mem::take(&mut self.strips);
         let mut cached_cell = usize::MAX;
+        let mut partners = out.take_partners();
+        let mut len = 0;
         out.begin(n);
         for i in 0..n {
             if spec.in_first(species[i]) {
@@ -151,24 +153,23 @@ impl CellList {
                         self.cell_start[strip.first] as usize
                     };
                     let last = self.cell_start[strip.last + 1] as usize;
+                    let needed = len + last.saturating_sub(first);
+                    if partners.len() < needed {
+                        partners.resize(needed.max(2 * partners.len()), 0);
+                    }
                     // Branch-free compaction: write every candidate, advance only on a hit.
-                    let partners = out.partners_mut();
-                    let base = partners.len();
-                    partners.resize(base + last.saturating_sub(first), 0);
-                    let buffer = &mut partners[base..];
-                    let mut hits = 0;
                     let origin = xi - strip.shift;
                     for (&x, &j) in self.member_positions[first..last].iter().zip(&self.members[first..last]) {
                         let d = if aliased { domain.minimum_image(x - origin) } else { x - origin };
-                        buffer[hits] = j;
+                        partners[len] = j;
                         let keep = (d.length_squared() < r2) & (!ordered | (j as usize > i));
-                        hits += keep as usize;
+                        len += keep as usize;
                     }
-                    partners.truncate(base + hits);
                 }
             }
-            out.end_row();
+            out.end_row_at(len);
         }
+        out.restore_partners(partners, len);
         out.finish();
         self.strips = strips;
     }

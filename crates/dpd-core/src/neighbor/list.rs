@@ -91,10 +91,23 @@ impl PairList {
         self.partners.push(j);
     }
 
-    /// The partner array, for builders that append rows in bulk.
+    /// Takes the partner array out for a bulk builder, which writes partners at its own cursor
+    /// (the array keeps its old length, so reuse costs no zero-filling) and closes rows with
+    /// [`PairList::end_row_at`] before handing it back with [`PairList::restore_partners`].
+    pub(crate) fn take_partners(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.partners)
+    }
+
+    /// Closes the current row at partner count `len` (bulk builders).
     #[inline(always)]
-    pub(crate) fn partners_mut(&mut self) -> &mut Vec<u32> {
-        &mut self.partners
+    pub(crate) fn end_row_at(&mut self, len: usize) {
+        self.offsets.push(len as u32);
+    }
+
+    /// Hands back the partner array holding `len` partners.
+    pub(crate) fn restore_partners(&mut self, mut partners: Vec<u32>, len: usize) {
+        partners.truncate(len);
+        self.partners = partners;
     }
 
     /// Closes the current row.

@@ -7,8 +7,8 @@ use crate::particles::Particles;
 use crate::Vec3;
 
 /// Linked-cell Verlet lists: each channel lists the pairs closer than cutoff + skin, and all
-/// channels are rebuilt when any particle has moved more than skin / 2 since the last build
-/// (so no pair within a cutoff is ever missed). At each rebuild positions are wrapped into the
+/// channels are rebuilt when the two largest displacements since the last build add up to more
+/// than the skin (so no pair within a cutoff is ever missed). At each rebuild positions are wrapped into the
 /// periodic box and, unless disabled, particles are re-sorted cell by cell for memory locality.
 /// A skin of 0 rebuilds at every update (a plain linked-cell search).
 #[derive(Debug, Clone)]
@@ -56,8 +56,21 @@ impl VerletList {
         if !self.valid || positions.len() != self.reference.len() {
             return true;
         }
-        let limit = 0.25 * self.skin * self.skin;
-        positions.iter().zip(&self.reference).any(|(x, x0)| (*x - *x0).length_squared() > limit)
+        // A pair listed as farther than cutoff + skin can come within the cutoff only if the two
+        // particles moved by more than the skin together: compare the two largest displacements.
+        let (mut first, mut second) = (0.0f64, 0.0f64);
+        for (x, x0) in positions.iter().zip(&self.reference) {
+            let d2 = (*x - *x0).length_squared();
+            if d2 > second {
+                if d2 > first {
+                    second = first;
+                    first = d2;
+                } else {
+                    second = d2;
+                }
+            }
+        }
+        first.sqrt() + second.sqrt() > self.skin
     }
 
     fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {

@@ -1,0 +1,107 @@
+//! The generic pair adapter: Verlet and brute-force neighbours give the same forces, forces sum
+//! to zero, composed fields add up, species-pair tables and cross-group channels are honoured.
+
+use dpd_core::dpd::{DpdKernel, DpdPair};
+use dpd_core::{
+    init, Accumulators, BruteForce, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, PairField,
+    ParticleInit, Particles, Species, SpeciesSet, StepContext, Vec3, VerletList,
+};
+
+/// Forces, energy and virial of `field` on `particles` through the neighbour structure `neighbor`.
+fn evaluate(
+    field: &mut dyn ForceField,
+    particles: &mut Particles,
+    domain: &Domain,
+    mut neighbor: impl Neighbor,
+) -> (Vec<Vec3>, f64, f64) {
+    let ids: Vec<ChannelId> = field.channels().into_iter().map(|s| neighbor.add_channel(s, domain).unwrap()).collect();
+    neighbor.update(particles, domain).unwrap();
+    let mut force = vec![Vec3::ZERO; particles.len()];
+    let mut out = Accumulators { force: &mut force, energy: 0.0, virial: 0.0 };
+    let ctx = StepContext { step: 3, dt: 0.04, seed: 99, domain };
+    field.accumulate(&ctx, &particles.view(), Channels::new(&neighbor, &ids), &mut out).unwrap();
+    let (energy, virial) = (out.energy, out.virial);
+    // Report in stable-id order so different storage orders compare.
+    let by_id = (0..particles.len() as u32).map(|id| force[particles.index_of(id).unwrap()]).collect();
+    (by_id, energy, virial)
+}
+
+fn dpd(a: f64, gamma: f64, kt: f64) -> PairField<DpdKernel> {
+    PairField::new(DpdKernel::fluid(DpdPair::new(a, gamma, 1.0).unwrap(), kt).unwrap()).unwrap()
+}
+
+#[test]
+fn verlet_and_brute_force_give_the_same_forces_which_sum_to_zero() {
+    let domain = Domain::periodic_cube(7.0).unwrap();
+    let fluid = init::random_fluid(&domain, 3.0, 1.0, 17).unwrap();
+    let (f_v, e_v, w_v) =
+        evaluate(&mut dpd(25.0, 4.5, 1.0), &mut fluid.clone(), &domain, VerletList::new(0.4).unwrap());
+    let (f_b, e_b, w_b) = evaluate(&mut dpd(25.0, 4.5, 1.0), &mut fluid.clone(), &domain, BruteForce::new());
+    let scale = f_b.iter().map(|f| f.length()).fold(0.0, f64::max);
+    for (a, b) in f_v.iter().zip(&f_b) {
+        assert!((*a - *b).length() <= 1e-12 * scale, "{a} vs {b}");
+    }
+    assert!((e_v - e_b).abs() <= 1e-10 * e_b.abs());
+    assert!((w_v - w_b).abs() <= 1e-10 * w_b.abs());
+    let total: Vec3 = f_v.iter().copied().sum();
+    assert!(total.length() < 1e-10 * scale, "net force {total}");
+}
+
+#[test]
+fn composed_fields_add_up() {
+    // Conservative parts only (gamma = 0, kT = 0): a = 10 plus a = 15 is a = 25.
+    let domain = Domain::periodic_cube(6.0).unwrap();
+    let fluid = init::random_fluid(&domain, 3.0, 1.0, 5).unwrap();
+    let mut sum = ForceSum::new().with(dpd(10.0, 0.0, 0.0)).with(dpd(15.0, 0.0, 0.0));
+    let (f_sum, e_sum, _) = evaluate(&mut sum, &mut fluid.clone(), &domain, VerletList::new(0.3).unwrap());
+    let (f_one, e_one, _) =
+        evaluate(&mut dpd(25.0, 0.0, 0.0), &mut fluid.clone(), &domain, VerletList::new(0.3).unwrap());
+    for (a, b) in f_sum.iter().zip(&f_one) {
+        assert!((*a - *b).length() <= 1e-12 * (1.0 + b.length()));
+    }
+    assert!((e_sum - e_one).abs() <= 1e-10 * e_one);
+}
+
+#[test]
+fn species_pair_table_sets_strength_and_range() {
+    // 0-0: a = 25, r_c = 1;  0-1: a = 50, r_c = 0.8;  1-1: no interaction.
+    let kernel = DpdKernel::new(2, 0.0)
+        .unwrap()
+        .with_pair(Species(0), Species(0), DpdPair::new(25.0, 0.0, 1.0).unwrap())
+        .unwrap()
+        .with_pair(Species(0), Species(1), DpdPair::new(50.0, 0.0, 0.8).unwrap())
+        .unwrap();
+    let domain = Domain::periodic_cube(10.0).unwrap();
+    let force_between = |a: u16, b: u16, r: f64| {
+        let mut p = Particles::new(2).unwrap();
+        p.push(ParticleInit::new(Species(a), Vec3::splat(5.0))).unwrap();
+        p.push(ParticleInit::new(Species(b), Vec3::new(5.0 + r, 5.0, 5.0))).unwrap();
+        let mut field = PairField::new(kernel.clone()).unwrap();
+        evaluate(&mut field, &mut p, &domain, VerletList::new(0.2).unwrap()).0[1].x
+    };
+    assert!((force_between(0, 0, 0.9) - 25.0 * 0.1).abs() < 1e-12);
+    assert_eq!(force_between(0, 1, 0.9), 0.0);
+    assert!((force_between(1, 0, 0.5) - 50.0 * (1.0 - 0.5 / 0.8)).abs() < 1e-12);
+    assert_eq!(force_between(1, 1, 0.5), 0.0);
+}
+
+#[test]
+fn cross_group_field_acts_only_between_the_groups() {
+    let domain = Domain::periodic_cube(10.0).unwrap();
+    let mut p = Particles::new(2).unwrap();
+    for (s, x) in [(0, 5.0), (0, 5.5), (1, 6.0)] {
+        p.push(ParticleInit::new(Species(s), Vec3::new(x, 5.0, 5.0))).unwrap();
+    }
+    let kernel = DpdKernel::new(2, 0.0)
+        .unwrap()
+        .with_pair(Species(0), Species(0), DpdPair::new(10.0, 0.0, 1.0).unwrap())
+        .unwrap()
+        .with_pair(Species(0), Species(1), DpdPair::new(10.0, 0.0, 1.5).unwrap())
+        .unwrap();
+    let mut field = PairField::between(kernel, SpeciesSet::of(&[Species(1)]), SpeciesSet::of(&[Species(0)])).unwrap();
+    let (f, _, _) = evaluate(&mut field, &mut p, &domain, VerletList::new(0.2).unwrap());
+    // Particle 1 (x = 5.5) and particle 0 (x = 5) feel only the solid at x = 6, not each other.
+    assert!((f[0].x + 10.0 * (1.0 - 1.0 / 1.5)).abs() < 1e-12);
+    assert!((f[1].x + 10.0 * (1.0 - 0.5 / 1.5)).abs() < 1e-12);
+    assert!((f[2].x - 10.0 * ((1.0 - 1.0 / 1.5) + (1.0 - 0.5 / 1.5))).abs() < 1e-12);
+}
