@@ -123,6 +123,25 @@ fn verlet_skips_rebuild_for_small_moves_and_rebuilds_for_large_ones() {
 }
 
 #[test]
+fn the_list_is_the_same_for_any_thread_count() {
+    let domain = Domain::periodic_cube(12.0).unwrap();
+    let p = random_particles(&domain, 5000, 33);
+    let spec = ChannelSpec::within(SpeciesSet::ALL, 1.3);
+    let build = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut list = PairList::default();
+            CellList::new().build(p.positions(), p.species(), &domain, &spec, spec.cutoff, &mut list);
+            list
+        })
+    };
+    let one = build(1);
+    assert!(one.len() > 10_000 && one.phase_count() > 1);
+    assert_eq!(one, build(2));
+    assert_eq!(one, build(3));
+}
+
+#[test]
 fn small_periodic_boxes_use_the_full_stencil_correctly() {
     // Two and one cells along some axes: offsets -1 and +1 alias; each pair must still appear once.
     for edges in [Vec3::new(2.0, 2.5, 7.0), Vec3::new(2.0, 2.0, 2.0), Vec3::new(5.9, 2.1, 3.0)] {

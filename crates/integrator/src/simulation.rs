@@ -4,9 +4,14 @@ use dpd_core::{
     Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, StepContext, Vec3, VerletList,
 };
 
+use rayon::prelude::*;
+
 use crate::error::SimError;
 use crate::observables;
 use crate::scheme::VelocityVerlet;
+
+/// Particles per parallel work item of the element-wise integration loops.
+const PARALLEL_CHUNK: usize = 4096;
 
 /// Builds a [`Simulation`]; `time_step` and `seed` are required.
 pub struct SimulationBuilder {
@@ -165,10 +170,12 @@ impl Simulation {
         let dt = self.scheme.dt();
         {
             let (x, v, f, inv_m) = self.particles.integration_arrays();
-            for i in 0..x.len() {
-                v[i] += (0.5 * dt * inv_m[i]) * f[i];
-                x[i] += dt * v[i];
-            }
+            x.par_iter_mut().zip(v.par_iter_mut()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).for_each(
+                |((x, v), (f, inv_m))| {
+                    *v += (0.5 * dt * inv_m) * *f;
+                    *x += dt * *v;
+                },
+            );
         }
         self.step += 1;
         self.forces_current = false;
@@ -179,17 +186,22 @@ impl Simulation {
             }
         }
         self.compute_forces()?;
-        let step = self.step;
-        let ids = self.particles.ids().to_owned();
         let (x, v, f, inv_m) = self.particles.integration_arrays();
-        for i in 0..x.len() {
-            v[i] += (0.5 * dt * inv_m[i]) * f[i];
-            if !(v[i].is_finite() && x[i].is_finite()) {
-                let (quantity, value) = if x[i].is_finite() { ("velocity", v[i]) } else { ("position", x[i]) };
-                return Err(SimError::BlowUp { step, id: ids[i], quantity, value });
-            }
+        let finite = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).fold(
+            || true,
+            |ok, ((v, x), (f, inv_m))| {
+                *v += (0.5 * dt * inv_m) * *f;
+                ok & v.is_finite() & x.is_finite()
+            },
+        );
+        if finite.reduce(|| true, |a, b| a & b) {
+            return Ok(());
         }
-        Ok(())
+        let p = &self.particles;
+        let i = (0..p.len()).find(|&i| !(p.velocities()[i].is_finite() && p.positions()[i].is_finite())).unwrap_or(0);
+        let (quantity, value) =
+            if p.positions()[i].is_finite() { ("velocity", p.velocities()[i]) } else { ("position", p.positions()[i]) };
+        Err(SimError::BlowUp { step: self.step, id: p.ids()[i], quantity, value })
     }
 
     /// Evaluates all force fields for the current configuration (at step [`Simulation::step`]).

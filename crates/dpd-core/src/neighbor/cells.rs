@@ -10,6 +10,7 @@ use super::{ChannelSpec, Groups, PairList};
 use crate::domain::Domain;
 use crate::particles::Species;
 use crate::Vec3;
+use rayon::prelude::*;
 
 /// A contiguous run of cells `first..=last` (linear indices) seen through one image `shift`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,6 +32,31 @@ pub struct CellList {
     members: Vec<u32>,
     member_positions: Vec<Vec3>,
     slot_of: Vec<u32>,
+    scratch: Vec<Rows>,
+}
+
+/// The settings of one pair search, shared by the pieces that run it.
+#[derive(Clone, Copy)]
+struct Search<'a> {
+    spec: &'a ChannelSpec,
+    species: &'a [Species],
+    positions: &'a [Vec3],
+    domain: &'a Domain,
+    reach: i32,
+    half: bool,
+    aliased: bool,
+    ordered: bool,
+    radius_squared: f64,
+}
+
+/// The partners of a piece of consecutive rows, with reusable buffers.
+#[derive(Debug, Clone, Default)]
+struct Rows {
+    /// Partners (only the first `len` are valid; the rest is reused capacity).
+    partners: Vec<u32>,
+    len: usize,
+    /// Partner count after each row of the piece.
+    ends: Vec<u32>,
     strips: Vec<Strip>,
 }
 
@@ -128,25 +154,74 @@ impl CellList {
         self.bin(positions, domain, radius / reach as f64, |i| spec.in_second(species[i]));
         let within = matches!(spec.groups, Groups::Within(_));
         let half = within && !aliased;
-        // Without the half stencil, a within-group pair is seen from both sides: keep j > i.
-        let ordered = within && !half;
-        let r2 = radius * radius;
+        let search = Search {
+            spec,
+            species,
+            positions,
+            domain,
+            reach: reach as i32,
+            half,
+            aliased,
+            // Without the half stencil, a within-group pair is seen from both sides: keep j > i.
+            ordered: within && !half,
+            radius_squared: radius * radius,
+        };
         let n = positions.len();
-        let mut strips = std::mem::take(&mut self.strips);
-        let mut cached_cell = usize::MAX;
-        let mut partners = out.take_partners();
+        // Rows are independent, so the list does not depend on how they are split: one piece on
+        // one thread (straight into the output), several pieces in parallel otherwise.
+        let threads = rayon::current_num_threads();
+        let pieces = if threads > 1 { (4 * threads).min(n.div_ceil(1024)).max(1) } else { 1 };
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.resize_with(pieces, Rows::default);
+        let rows_per_piece = n.div_ceil(pieces);
+        let this = &*self;
+        if pieces == 1 {
+            let rows = &mut scratch[0];
+            rows.partners = out.take_partners();
+            this.build_rows(&search, 0..n, rows);
+            out.begin(n);
+            for &end in &rows.ends {
+                out.end_row_at(end as usize);
+            }
+            out.restore_partners(std::mem::take(&mut rows.partners), rows.len);
+        } else {
+            scratch.par_iter_mut().enumerate().for_each(|(k, rows)| {
+                this.build_rows(&search, k * rows_per_piece..((k + 1) * rows_per_piece).min(n), rows);
+            });
+            out.begin(n);
+            let mut partners = out.take_partners();
+            partners.clear();
+            for rows in &scratch {
+                let base = partners.len() as u32;
+                for &end in &rows.ends {
+                    out.end_row_at((base + end) as usize);
+                }
+                partners.extend_from_slice(&rows.partners[..rows.len]);
+            }
+            let len = partners.len();
+            out.restore_partners(partners, len);
+        }
+        out.finish();
+        self.scratch = scratch;
+    }
+
+    /// Finds the partners of rows `rows` into `out` (row ends relative to the piece).
+    fn build_rows(&self, search: &Search<'_>, rows: std::ops::Range<usize>, out: &mut Rows) {
+        let Search { spec, species, positions, domain, reach, half, aliased, ordered, radius_squared } = *search;
+        out.ends.clear();
+        let partners = &mut out.partners;
         let mut len = 0;
-        out.begin(n);
-        for i in 0..n {
+        let mut cached_cell = usize::MAX;
+        for i in rows {
             if spec.in_first(species[i]) {
                 let xi = domain.wrap(positions[i]);
                 let ci = self.cell_coords(domain, xi);
                 let cell = self.cell_index(ci);
                 if cell != cached_cell {
-                    self.stencil_strips(domain, ci, reach as i32, half, aliased, &mut strips);
+                    self.stencil_strips(domain, ci, reach, half, aliased, &mut out.strips);
                     cached_cell = cell;
                 }
-                for strip in &strips {
+                for strip in &out.strips {
                     let first = if strip.after_self {
                         self.slot_of[i] as usize + 1
                     } else {
@@ -162,16 +237,14 @@ impl CellList {
                     for (&x, &j) in self.member_positions[first..last].iter().zip(&self.members[first..last]) {
                         let d = if aliased { domain.minimum_image(x - origin) } else { x - origin };
                         partners[len] = j;
-                        let keep = (d.length_squared() < r2) & (!ordered | (j as usize > i));
+                        let keep = (d.length_squared() < radius_squared) & (!ordered | (j as usize > i));
                         len += keep as usize;
                     }
                 }
             }
-            out.end_row_at(len);
+            out.ends.push(len as u32);
         }
-        out.restore_partners(partners, len);
-        out.finish();
-        self.strips = strips;
+        out.len = len;
     }
 
     /// The strips of the stencil of cell `c`: every (y, z) row offset within `reach` (the forward
