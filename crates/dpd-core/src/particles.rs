@@ -247,14 +247,22 @@ impl Particles {
     }
 
     /// Splits the storage into a view for force evaluation (with `velocities` in place of the
-    /// stored ones when given; same length required) and the force array to accumulate into.
-    pub fn split_for_forces<'a>(&'a mut self, velocities: Option<&'a [Vec3]>) -> (ParticleView<'a>, &'a mut [Vec3]) {
+    /// stored ones when given; it must hold one velocity per particle) and the force array to
+    /// accumulate into.
+    pub fn split_for_forces<'a>(
+        &'a mut self,
+        velocities: Option<&'a [Vec3]>,
+    ) -> Result<(ParticleView<'a>, &'a mut [Vec3])> {
         let forces = &mut self.forces;
         let velocities = match velocities {
-            Some(v) => {
-                assert_eq!(v.len(), self.ids.len(), "predicted velocity array has the wrong length");
-                v
+            Some(v) if v.len() != self.ids.len() => {
+                return Err(CoreError::OutOfRange {
+                    field: "velocity count of the force view",
+                    value: v.len() as f64,
+                    allowed: "equal to the particle count",
+                })
             }
+            Some(v) => v,
             None => &self.velocities,
         };
         let view = ParticleView {
@@ -265,7 +273,7 @@ impl Particles {
             masses: &self.masses,
             radii: &self.radii,
         };
-        (view, forces)
+        Ok((view, forces))
     }
 
     /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
@@ -294,7 +302,9 @@ impl Particles {
     }
 
     /// Reorders storage so that new index `k` holds the particle previously at `new_to_old[k]`.
-    /// `new_to_old` must be a permutation of `0..len`.
+    ///
+    /// # Panics
+    /// If `new_to_old` is not as long as the storage (a neighbour-structure bug, not user input).
     pub fn permute(&mut self, new_to_old: &[u32]) {
         assert_eq!(new_to_old.len(), self.len(), "permutation has the wrong length");
         gather(&mut self.positions, &mut self.scratch_vec3, new_to_old);

@@ -218,7 +218,7 @@ impl Simulation {
         } else {
             None
         };
-        let (view, force) = self.particles.split_for_forces(predicted);
+        let (view, force) = self.particles.split_for_forces(predicted)?;
         force.fill(Vec3::ZERO);
         let mut out = Accumulators { force, energy: 0.0, virial: 0.0 };
         let ctx = StepContext { step: self.step, dt, seed: self.seed, domain: &self.domain };
