@@ -105,6 +105,8 @@ pub struct Particles {
     index_of_id: Vec<u32>,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
+    scratch_u32: Vec<u32>,
+    scratch_species: Vec<Species>,
 }
 
 impl Particles {
@@ -313,10 +315,8 @@ impl Particles {
         gather(&mut self.masses, &mut self.scratch_f64, new_to_old);
         gather(&mut self.inverse_masses, &mut self.scratch_f64, new_to_old);
         gather(&mut self.radii, &mut self.scratch_f64, new_to_old);
-        let ids: Vec<u32> = new_to_old.iter().map(|&o| self.ids[o as usize]).collect();
-        let species: Vec<Species> = new_to_old.iter().map(|&o| self.species[o as usize]).collect();
-        self.ids = ids;
-        self.species = species;
+        gather(&mut self.ids, &mut self.scratch_u32, new_to_old);
+        gather(&mut self.species, &mut self.scratch_species, new_to_old);
         for (k, &id) in self.ids.iter().enumerate() {
             self.index_of_id[id as usize] = k as u32;
         }

@@ -32,6 +32,8 @@ pub struct CellList {
     members: Vec<u32>,
     member_positions: Vec<Vec3>,
     slot_of: Vec<u32>,
+    /// Next free slot of each cell while binning.
+    fill: Vec<u32>,
     scratch: Vec<Rows>,
 }
 
@@ -100,12 +102,13 @@ impl CellList {
         self.members.resize(binned, 0);
         self.member_positions.clear();
         self.member_positions.resize(binned, Vec3::ZERO);
-        let mut fill = self.cell_start[..cells].to_vec();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.cell_start[..cells]);
         for i in 0..n {
             let c = self.slot_of[i];
             if c != NOT_BINNED {
-                let slot = fill[c as usize] as usize;
-                fill[c as usize] += 1;
+                let slot = self.fill[c as usize] as usize;
+                self.fill[c as usize] += 1;
                 self.members[slot] = i as u32;
                 self.member_positions[slot] = domain.wrap(positions[i]);
                 self.slot_of[i] = slot as u32;
