@@ -11,13 +11,27 @@ use std::ops::Range;
 /// of a phase in parallel, scattering Newton's-third-law reactions directly, and every particle
 /// still receives its contributions in one fixed order (phase by phase, row by row), whatever
 /// the number of threads. Re-sorting particles by cell keeps phases few and wide.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default)]
 pub struct PairList {
     offsets: Vec<u32>,
     partners: Vec<u32>,
     phase_offsets: Vec<u32>,
     phase_blocks: Vec<u32>,
+    /// Reused buffers of the schedule builder (not part of the list's value).
+    touched: Vec<[(u32, u32); 2]>,
+    phases: Vec<Vec<u32>>,
 }
+
+impl PartialEq for PairList {
+    fn eq(&self, other: &Self) -> bool {
+        self.offsets == other.offsets
+            && self.partners == other.partners
+            && self.phase_offsets == other.phase_offsets
+            && self.phase_blocks == other.phase_blocks
+    }
+}
+
+impl Eq for PairList {}
 
 impl PairList {
     /// Number of particles the list was built for.
@@ -122,7 +136,8 @@ impl PairList {
         let blocks = n.div_ceil(Self::BLOCK);
         // What each block touches, as two index intervals: partners below the block (periodic
         // wrap-around) and the block itself with everything above it. Empty interval = (MAX, 0).
-        let mut touched: Vec<[(u32, u32); 2]> = Vec::with_capacity(blocks);
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.clear();
         for b in 0..blocks {
             let (first, end) = (b * Self::BLOCK, ((b + 1) * Self::BLOCK).min(n));
             let mut below = (u32::MAX, 0u32);
@@ -136,9 +151,11 @@ impl PairList {
             }
             touched.push([below, above]);
         }
-        // Greedy phases: a block joins the first phase none of whose blocks it overlaps.
+        // Greedy phases: a block joins the first phase none of whose blocks it overlaps. The
+        // per-phase lists are reused from the last build; `used` of them are live.
         let overlap = |a: (u32, u32), b: (u32, u32)| a.0 <= b.1 && b.0 <= a.1;
-        let mut phases: Vec<Vec<u32>> = Vec::new();
+        let mut phases = std::mem::take(&mut self.phases);
+        let mut used = 0;
         for b in 0..blocks {
             let mine = touched[b];
             let free = |phase: &Vec<u32>| {
@@ -147,17 +164,26 @@ impl PairList {
                     mine.iter().all(|&m| other.iter().all(|&t| !overlap(m, t)))
                 })
             };
-            match phases.iter_mut().find(|p| free(p)) {
-                Some(p) => p.push(b as u32),
-                None => phases.push(vec![b as u32]),
+            match phases[..used].iter().position(free) {
+                Some(p) => phases[p].push(b as u32),
+                None => {
+                    if used == phases.len() {
+                        phases.push(Vec::new());
+                    }
+                    phases[used].clear();
+                    phases[used].push(b as u32);
+                    used += 1;
+                }
             }
         }
         self.phase_offsets.clear();
         self.phase_offsets.push(0);
         self.phase_blocks.clear();
-        for p in phases {
-            self.phase_blocks.extend_from_slice(&p);
+        for p in &phases[..used] {
+            self.phase_blocks.extend_from_slice(p);
             self.phase_offsets.push(self.phase_blocks.len() as u32);
         }
+        self.touched = touched;
+        self.phases = phases;
     }
 }

@@ -6,8 +6,8 @@
 //! order that depends only on the particle configuration (never on the thread count).
 //!
 //! Implementations: [`VerletList`] (linked cells + Verlet list with a skin, rebuilt automatically
-//! when any particle moved more than half the skin) and [`BruteForce`] (O(N²), the reference
-//! the tests compare against).
+//! when the two largest displacements add up to more than the skin) and [`BruteForce`] (O(N²),
+//! the reference the tests compare against).
 
 mod brute;
 mod cells;
