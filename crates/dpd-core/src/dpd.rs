@@ -220,6 +220,8 @@ pub fn weights(r: f64, rc: f64) -> (f64, f64) {
 }
 
 impl PairKernel for DpdKernel {
+    type History = ();
+
     fn species_count(&self) -> u16 {
         self.species_count
     }
@@ -238,11 +240,11 @@ impl PairKernel for DpdKernel {
     }
 
     #[inline(always)]
-    fn evaluate(&self, pair: &Pair) -> PairResult {
+    fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
         let c = self.components(pair);
         let magnitude = c.conservative + c.dissipative + c.random;
         let e: Vec3 = if pair.dist > 0.0 { pair.r / pair.dist } else { Vec3::ZERO };
-        PairResult { force: magnitude * e, energy: c.energy, virial: magnitude * pair.dist }
+        PairResult { force: magnitude * e, energy: c.energy, virial: magnitude * pair.dist, ..Default::default() }
     }
 }
 

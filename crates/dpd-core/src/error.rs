@@ -80,6 +80,38 @@ pub enum CoreError {
         /// Channels it was handed.
         got: usize,
     },
+    /// A particle that interacts with a wall is on the wall's far side (or exactly on it).
+    #[error("particle id {id} is {distance} from wall {wall}: it must stay on the wall's inner side (> 0)")]
+    BehindWall {
+        /// Stable id of the particle.
+        id: u32,
+        /// Index of the wall in its field.
+        wall: usize,
+        /// Signed distance from the wall (≤ 0).
+        distance: f64,
+    },
+    /// The time step is above a force law's stability limit.
+    #[error("time step {dt} is above the stable limit {limit} of {context}")]
+    TimeStepTooLarge {
+        /// The time step asked for.
+        dt: f64,
+        /// The largest stable time step.
+        limit: f64,
+        /// Which law sets the limit and why, e.g. "DEM contacts of species 0-0 (t_c/50)".
+        context: String,
+    },
+    /// Two particles start overlapping more than a force law allows.
+    #[error("particles {a} and {b} start with overlap {overlap}, more than the allowed {limit}")]
+    InitialOverlap {
+        /// Stable id of one particle.
+        a: u32,
+        /// Stable id of the other.
+        b: u32,
+        /// Their overlap R_a + R_b − distance.
+        overlap: f64,
+        /// The largest overlap allowed.
+        limit: f64,
+    },
 }
 
 /// Shorthand for results with [`CoreError`].

@@ -24,6 +24,9 @@ pub struct StepContext<'a> {
 pub struct Accumulators<'a> {
     /// Force on each particle (storage order); fields add to it.
     pub force: &'a mut [Vec3],
+    /// Torque on each particle (storage order); empty when no particle rotates, and fields then
+    /// drop their torques.
+    pub torque: &'a mut [Vec3],
     /// Potential energy, summed over fields.
     pub energy: f64,
     /// Virial W = Σ_pairs r_ij · F_ij, summed over fields (enters the pressure as W / 3V).
@@ -76,8 +79,9 @@ pub trait ForceField: Send {
     /// The neighbour channels this field needs (empty for fields without pairs).
     fn channels(&self) -> Vec<ChannelSpec>;
 
-    /// Checks that the field fits the particles (species known, ...), before a run.
-    fn check(&self, _particles: &Particles) -> Result<()> {
+    /// Checks that the field fits the particles and the run (species known, time step stable,
+    /// ...), before a run; `ctx` describes the first step.
+    fn check(&self, _particles: &Particles, _ctx: &StepContext<'_>) -> Result<()> {
         Ok(())
     }
 
@@ -136,8 +140,8 @@ impl ForceField for ForceSum {
         self.fields.iter().flat_map(|f| f.channels()).collect()
     }
 
-    fn check(&self, particles: &Particles) -> Result<()> {
-        self.fields.iter().try_for_each(|f| f.check(particles))
+    fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
+        self.fields.iter().try_for_each(|f| f.check(particles, ctx))
     }
 
     fn accumulate(

@@ -8,28 +8,36 @@
 //!   brute-force reference;
 //! * [`ForceField`], [`PairKernel`] and the generic [`PairField`] adapter (Newton's third law,
 //!   rayon, deterministic accumulation), and [`ForceSum`] to compose fields;
+//! * [`history`]: per-contact kernel state keyed by stable ids (DEM tangential springs);
+//! * [`wall`]: plane walls acting through any pair kernel, and [`body`]: gravity;
 //! * [`dpd`]: the DPD kernel with its parameter helpers, and [`noise`]: counter-based pair noise;
 //! * [`init`]: random initial configurations.
 //!
 //! Units are DPD reduced units: fluid particle mass 1, fluid cutoff r_c = 1, energy k_BT.
 //! See `docs/architecture.md` and `docs/physics.md` in the repository.
 
+pub mod body;
 pub mod domain;
 pub mod dpd;
 pub mod error;
 pub mod force;
+pub mod history;
 pub mod init;
 pub mod neighbor;
 pub mod noise;
 pub mod pair;
 pub mod particles;
+pub mod wall;
 
 /// The library's vector type (re-exported so a math-library change does not ripple to users).
 pub use glam::DVec3 as Vec3;
 
+pub use body::Gravity;
 pub use domain::{Boundary, Domain};
 pub use error::{CoreError, Result};
 pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext};
+pub use history::HistoryEntry;
 pub use neighbor::{BruteForce, ChannelId, ChannelSpec, Groups, Neighbor, PairList, SpeciesSet, VerletList};
-pub use pair::{Pair, PairField, PairKernel, PairResult, Site};
-pub use particles::{ParticleInit, ParticleView, Particles, Species};
+pub use pair::{evaluate_oriented, Pair, PairField, PairKernel, PairResult, Site};
+pub use particles::{ForceSplit, ParticleInit, ParticleView, Particles, Species};
+pub use wall::{Plane, PlaneWalls};

@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use crate::error::{CoreError, Result};
 use crate::force::{Accumulators, Channels, ForceField, StepContext};
+use crate::history::{HistoryEntry, PairHistory};
 use crate::neighbor::{ChannelSpec, Groups, SpeciesSet};
 use crate::particles::{ParticleView, Particles, Species};
 use crate::Vec3;
@@ -21,6 +22,8 @@ pub struct Site {
     pub mass: f64,
     /// Radius.
     pub radius: f64,
+    /// Angular velocity (zero for particles that do not rotate).
+    pub angular_velocity: Vec3,
 }
 
 impl Site {
@@ -33,6 +36,7 @@ impl Site {
             species: view.species[index],
             mass: view.masses[index],
             radius: view.radii[index],
+            angular_velocity: view.angular_velocity(index),
         }
     }
 }
@@ -52,21 +56,68 @@ pub struct Pair {
     pub j: Site,
 }
 
+impl Pair {
+    /// The same pair seen from j: i and j swapped, r and v reversed.
+    pub fn swapped(&self) -> Self {
+        Self { r: -self.r, dist: self.dist, v: -self.v, i: self.j, j: self.i }
+    }
+}
+
 /// What a pair kernel returns.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PairResult {
     /// Force on i; j receives the opposite (Newton's third law is applied by the adapter).
     pub force: Vec3,
+    /// Torque on i (zero for central forces).
+    pub torque_i: Vec3,
+    /// Torque on j.
+    pub torque_j: Vec3,
     /// Potential energy of the pair.
     pub energy: f64,
     /// Virial contribution r · F.
     pub virial: f64,
 }
 
-/// A force law between two particles: a pure function of one pair's geometry and state.
+impl PairResult {
+    /// The same result with i and j swapped (force reversed, torques exchanged).
+    pub fn swapped(&self) -> Self {
+        Self { force: -self.force, torque_i: self.torque_j, torque_j: self.torque_i, ..*self }
+    }
+}
+
+/// A force law between two particles: a function of one pair's geometry and state, and of the
+/// pair's own history if it keeps one.
 ///
-/// Wrap it in a [`PairField`] to run it over a neighbour channel.
+/// Wrap it in a [`PairField`] to run it over a neighbour channel, or in a
+/// [`crate::wall::PlaneWalls`] to apply the same law against walls.
+///
+/// ```
+/// use dpd_core::{Pair, PairKernel, PairResult, Species};
+///
+/// /// A soft linear repulsion F = k (1 - r/r_c) e between every pair closer than r_c.
+/// struct Soft { k: f64, rc: f64 }
+///
+/// impl PairKernel for Soft {
+///     type History = ();
+///     fn species_count(&self) -> u16 { 1 }
+///     fn cutoff(&self, _: Species, _: Species) -> Option<f64> { Some(self.rc) }
+///     fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
+///         let magnitude = self.k * (1.0 - pair.dist / self.rc);
+///         PairResult {
+///             force: magnitude * pair.r / pair.dist,
+///             energy: 0.5 * self.k * self.rc * (1.0 - pair.dist / self.rc).powi(2),
+///             virial: magnitude * pair.dist,
+///             ..Default::default()
+///         }
+///     }
+/// }
+/// ```
 pub trait PairKernel: Send + Sync {
+    /// Per-contact state kept between steps, keyed by the pair's stable ids (see
+    /// [`crate::history`]); `()` for stateless laws. `Default` means "no contact". A kernel with
+    /// state sees every pair with the lower stable id as i.
+    type History: Copy + Default + PartialEq + Send + Sync;
+
     /// Number of species the kernel's parameter table covers.
     fn species_count(&self) -> u16;
 
@@ -76,8 +127,27 @@ pub trait PairKernel: Send + Sync {
     /// Called once per force evaluation before any pair (per-step keys, 1/√dt, ...).
     fn begin_step(&mut self, _ctx: &StepContext<'_>) {}
 
-    /// The interaction of one pair closer than its cutoff.
-    fn evaluate(&self, pair: &Pair) -> PairResult;
+    /// Checks the kernel against the particles and the run before it starts (radii in range,
+    /// time step stable, ...).
+    fn check(&self, _particles: &Particles, _ctx: &StepContext<'_>) -> Result<()> {
+        Ok(())
+    }
+
+    /// The interaction of one pair closer than its cutoff. `history` holds the pair's state
+    /// committed at the previous step (default for a new contact); the kernel leaves in it the
+    /// state after this step (default when the contact has ended).
+    fn evaluate(&self, pair: &Pair, history: &mut Self::History) -> PairResult;
+}
+
+/// Evaluates `kernel` on `pair`, presenting the pair with the lower stable id as i when the
+/// kernel keeps history, and returns the result for the pair as given.
+#[inline(always)]
+pub fn evaluate_oriented<K: PairKernel>(kernel: &K, pair: &Pair, history: &mut K::History) -> PairResult {
+    if std::mem::size_of::<K::History>() > 0 && pair.i.id > pair.j.id {
+        kernel.evaluate(&pair.swapped(), history).swapped()
+    } else {
+        kernel.evaluate(pair, history)
+    }
 }
 
 /// Runs a [`PairKernel`] over one neighbour channel: each pair once, force on i and the opposite
@@ -88,7 +158,7 @@ pub trait PairKernel: Send + Sync {
 /// scatter reactions directly; every particle receives its contributions in the same order for
 /// any thread count, and energy and virial are reduced in block order. Results are therefore
 /// bitwise identical for 1 or many threads.
-pub struct PairField<K> {
+pub struct PairField<K: PairKernel> {
     kernel: K,
     name: String,
     groups: Groups,
@@ -98,6 +168,7 @@ pub struct PairField<K> {
     /// Some(r_c²) when every species pair interacts with the same cutoff (no per-pair lookup).
     uniform_cutoff_squared: Option<f64>,
     block_sums: Vec<[f64; 2]>,
+    history: PairHistory<K::History>,
 }
 
 impl<K: PairKernel> PairField<K> {
@@ -154,6 +225,7 @@ impl<K: PairKernel> PairField<K> {
             cutoff_squared,
             uniform_cutoff_squared,
             block_sums: Vec::new(),
+            history: PairHistory::default(),
         })
     }
 
@@ -171,6 +243,17 @@ impl<K: PairKernel> PairField<K> {
     /// The largest cutoff over all species pairs.
     pub fn range(&self) -> f64 {
         self.range
+    }
+
+    /// The contacts with non-default history, sorted by ids, as committed before the evaluation
+    /// of the returned step (`None` if nothing was evaluated yet): what a checkpoint stores.
+    pub fn history(&self) -> (Option<u64>, Vec<HistoryEntry<K::History>>) {
+        self.history.export()
+    }
+
+    /// Restores contacts saved by [`PairField::history`] for a run that resumes at `step`.
+    pub fn restore_history(&mut self, step: u64, entries: &[HistoryEntry<K::History>]) {
+        self.history.restore(step, entries);
     }
 }
 
@@ -209,7 +292,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
         vec![ChannelSpec { groups: self.groups, cutoff: self.range }]
     }
 
-    fn check(&self, particles: &Particles) -> Result<()> {
+    fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
         if particles.species_count() as usize > self.species_count {
             return Err(CoreError::UnknownSpecies {
                 species: particles.species_count() - 1,
@@ -217,7 +300,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
                 context: "a pair force field",
             });
         }
-        Ok(())
+        self.kernel.check(particles, ctx)
     }
 
     fn accumulate(
@@ -233,6 +316,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
             got: channels.len(),
         })?;
         self.kernel.begin_step(ctx);
+        self.history.begin(ctx.step, list, p.ids);
         let n = p.len();
         const BLOCK: usize = crate::PairList::BLOCK;
         self.block_sums.clear();
@@ -243,8 +327,13 @@ impl<K: PairKernel> ForceField for PairField<K> {
         let ns = self.species_count;
         let domain = ctx.domain;
         let partners = list.partners();
+        let with_torque = !out.torque.is_empty();
+        let (committed, current) = self.history.slots();
         let forces = DisjointWrites::new(&mut out.force[..n]);
+        let torques = DisjointWrites::new(out.torque);
         let sums = DisjointWrites::new(&mut self.block_sums);
+        let current = DisjointWrites::new(current);
+        let stateful = std::mem::size_of::<K::History>() > 0;
         let run_block = |block: usize| {
             let (mut energy, mut virial) = (0.0, 0.0);
             for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
@@ -256,8 +345,9 @@ impl<K: PairKernel> ForceField for PairField<K> {
                 let row_cut = &cut2[p.species[i].index() * ns..][..ns];
                 let site_i = Site::of(p, i);
                 let mut sum = Vec3::ZERO;
-                for &j in &partners[row] {
-                    let j = j as usize;
+                let mut torque_sum = Vec3::ZERO;
+                for slot in row {
+                    let j = partners[slot] as usize;
                     let r = domain.minimum_image(xi - p.positions[j]);
                     let r2 = r.length_squared();
                     let c2 = match uniform {
@@ -266,16 +356,35 @@ impl<K: PairKernel> ForceField for PairField<K> {
                     };
                     if r2 < c2 {
                         let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
-                        let res = kernel.evaluate(&pair);
+                        let mut state = if stateful { committed[slot] } else { K::History::default() };
+                        let res = evaluate_oriented(kernel, &pair, &mut state);
                         energy += res.energy;
                         virial += res.virial;
                         sum += res.force;
-                        // SAFETY: j is touched only by this block within the current phase.
-                        unsafe { forces.update(j, |f| *f -= res.force) };
+                        // SAFETY: j is touched only by this block within the current phase, and
+                        // the slot belongs to row i of this block.
+                        unsafe {
+                            forces.update(j, |f| *f -= res.force);
+                            if with_torque {
+                                torque_sum += res.torque_i;
+                                torques.update(j, |t| *t += res.torque_j);
+                            }
+                            if stateful {
+                                current.update(slot, |h| *h = state);
+                            }
+                        }
+                    } else if stateful {
+                        // SAFETY: the slot belongs to row i of this block.
+                        unsafe { current.update(slot, |h| *h = K::History::default()) };
                     }
                 }
                 // SAFETY: row i belongs to this block.
-                unsafe { forces.update(i, |f| *f += sum) };
+                unsafe {
+                    forces.update(i, |f| *f += sum);
+                    if with_torque {
+                        torques.update(i, |t| *t += torque_sum);
+                    }
+                }
             }
             // SAFETY: one entry per block.
             unsafe { sums.update(block, |s| *s = [energy, virial]) };

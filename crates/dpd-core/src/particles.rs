@@ -31,12 +31,24 @@ pub struct ParticleInit {
     pub mass: f64,
     /// Physical radius (0 for point-like fluid particles; grains use it).
     pub radius: f64,
+    /// Moment of inertia; `None` = that of a solid sphere, 2/5 m R² (0 for radius 0).
+    pub inertia: Option<f64>,
+    /// Angular velocity (ignored when the moment of inertia is 0).
+    pub angular_velocity: Vec3,
 }
 
 impl ParticleInit {
     /// A particle of unit mass and zero radius at rest at `position`.
     pub fn new(species: Species, position: Vec3) -> Self {
-        Self { species, position, velocity: Vec3::ZERO, mass: 1.0, radius: 0.0 }
+        Self {
+            species,
+            position,
+            velocity: Vec3::ZERO,
+            mass: 1.0,
+            radius: 0.0,
+            inertia: None,
+            angular_velocity: Vec3::ZERO,
+        }
     }
 
     /// Sets the velocity.
@@ -56,12 +68,30 @@ impl ParticleInit {
         self.radius = radius;
         self
     }
+
+    /// Sets the moment of inertia (0 = the particle does not rotate).
+    pub fn inertia(mut self, inertia: f64) -> Self {
+        self.inertia = Some(inertia);
+        self
+    }
+
+    /// Sets the angular velocity (rad per time unit).
+    pub fn angular_velocity(mut self, angular_velocity: Vec3) -> Self {
+        self.angular_velocity = angular_velocity;
+        self
+    }
+
+    /// The moment of inertia this particle gets: the one set, else 2/5 m R².
+    pub fn moment_of_inertia(&self) -> f64 {
+        self.inertia.unwrap_or(0.4 * self.mass * self.radius * self.radius)
+    }
 }
 
 /// Read-only per-particle arrays handed to force fields, in storage order.
 ///
-/// `velocities` is the velocity the forces are to be evaluated with (the predicted velocity of the
-/// modified velocity-Verlet scheme), which is not always the stored one.
+/// `velocities` (and `angular_velocities`) are those the forces are to be evaluated with (the
+/// predicted velocities of the modified velocity-Verlet scheme), which are not always the stored
+/// ones.
 #[derive(Debug, Clone, Copy)]
 pub struct ParticleView<'a> {
     /// Stable ids.
@@ -76,6 +106,8 @@ pub struct ParticleView<'a> {
     pub masses: &'a [f64],
     /// Radii.
     pub radii: &'a [f64],
+    /// Angular velocities; empty when no particle rotates (see [`Particles::rotates`]).
+    pub angular_velocities: &'a [Vec3],
 }
 
 impl ParticleView<'_> {
@@ -88,9 +120,19 @@ impl ParticleView<'_> {
     pub fn is_empty(&self) -> bool {
         self.ids.is_empty()
     }
+
+    /// Angular velocity of particle `index` (zero when nothing rotates).
+    #[inline(always)]
+    pub fn angular_velocity(&self, index: usize) -> Vec3 {
+        self.angular_velocities.get(index).copied().unwrap_or(Vec3::ZERO)
+    }
 }
 
 /// Particle storage: one array per quantity, all of the same length.
+///
+/// The rotational arrays (angular velocity, torque, inverse moment of inertia) exist only once a
+/// particle with a moment of inertia > 0 is pushed, so a pure fluid carries and pays nothing for
+/// rotation.
 #[derive(Debug, Clone, Default)]
 pub struct Particles {
     species_count: u16,
@@ -102,6 +144,12 @@ pub struct Particles {
     masses: Vec<f64>,
     inverse_masses: Vec<f64>,
     radii: Vec<f64>,
+    /// Empty, or one entry per particle when any particle rotates.
+    angular_velocities: Vec<Vec3>,
+    /// Empty, or one entry per particle when any particle rotates.
+    torques: Vec<Vec3>,
+    /// Empty, or one entry per particle when any particle rotates (0 = does not rotate).
+    inverse_inertias: Vec<f64>,
     index_of_id: Vec<u32>,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
@@ -144,6 +192,19 @@ impl Particles {
         check_vec(id, "velocity", init.velocity)?;
         require_positive("mass", init.mass)?;
         require_non_negative("radius", init.radius)?;
+        let inertia = require_non_negative("inertia", init.moment_of_inertia())?;
+        if inertia > 0.0 && !self.rotates() {
+            self.angular_velocities = vec![Vec3::ZERO; self.ids.len()];
+            self.torques = vec![Vec3::ZERO; self.ids.len()];
+            self.inverse_inertias = vec![0.0; self.ids.len()];
+        }
+        if self.rotates() {
+            check_vec(id, "angular velocity", init.angular_velocity)?;
+            let rotating = inertia > 0.0;
+            self.angular_velocities.push(if rotating { init.angular_velocity } else { Vec3::ZERO });
+            self.torques.push(Vec3::ZERO);
+            self.inverse_inertias.push(if rotating { 1.0 / inertia } else { 0.0 });
+        }
         self.ids.push(id);
         self.species.push(init.species);
         self.positions.push(init.position);
@@ -221,6 +282,31 @@ impl Particles {
         &self.radii
     }
 
+    /// Whether any particle rotates (then the rotational arrays hold one entry per particle).
+    pub fn rotates(&self) -> bool {
+        !self.inverse_inertias.is_empty()
+    }
+
+    /// Angular velocities (empty when nothing rotates).
+    pub fn angular_velocities(&self) -> &[Vec3] {
+        &self.angular_velocities
+    }
+
+    /// Mutable angular velocities (empty when nothing rotates).
+    pub fn angular_velocities_mut(&mut self) -> &mut [Vec3] {
+        &mut self.angular_velocities
+    }
+
+    /// Total torque on each particle from the last force evaluation (empty when nothing rotates).
+    pub fn torques(&self) -> &[Vec3] {
+        &self.torques
+    }
+
+    /// Reciprocal moments of inertia (0 for particles that do not rotate; empty when none does).
+    pub fn inverse_inertias(&self) -> &[f64] {
+        &self.inverse_inertias
+    }
+
     /// Current storage index of the particle with stable id `id`.
     pub fn index_of(&self, id: u32) -> Option<usize> {
         self.index_of_id.get(id as usize).map(|&i| i as usize)
@@ -235,6 +321,7 @@ impl Particles {
             velocities: &self.velocities,
             masses: &self.masses,
             radii: &self.radii,
+            angular_velocities: &self.angular_velocities,
         }
     }
 
@@ -248,14 +335,14 @@ impl Particles {
         Ok(())
     }
 
-    /// Splits the storage into a view for force evaluation (with `velocities` in place of the
-    /// stored ones when given; it must hold one velocity per particle) and the force array to
-    /// accumulate into.
+    /// Splits the storage into a view for force evaluation and the force and torque arrays to
+    /// accumulate into. `velocities` and `angular_velocities`, when given, replace the stored ones
+    /// in the view; each must hold one entry per particle (angular: when anything rotates).
     pub fn split_for_forces<'a>(
         &'a mut self,
         velocities: Option<&'a [Vec3]>,
-    ) -> Result<(ParticleView<'a>, &'a mut [Vec3])> {
-        let forces = &mut self.forces;
+        angular_velocities: Option<&'a [Vec3]>,
+    ) -> Result<ForceSplit<'a>> {
         let velocities = match velocities {
             Some(v) if v.len() != self.ids.len() => {
                 return Err(CoreError::OutOfRange {
@@ -267,6 +354,17 @@ impl Particles {
             Some(v) => v,
             None => &self.velocities,
         };
+        let angular_velocities = match angular_velocities {
+            Some(w) if w.len() != self.angular_velocities.len() => {
+                return Err(CoreError::OutOfRange {
+                    field: "angular velocity count of the force view",
+                    value: w.len() as f64,
+                    allowed: "equal to the particle count when particles rotate, else 0",
+                })
+            }
+            Some(w) => w,
+            None => &self.angular_velocities,
+        };
         let view = ParticleView {
             ids: &self.ids,
             species: &self.species,
@@ -274,13 +372,20 @@ impl Particles {
             velocities,
             masses: &self.masses,
             radii: &self.radii,
+            angular_velocities,
         };
-        Ok((view, forces))
+        Ok(ForceSplit { view, force: &mut self.forces, torque: &mut self.torques })
     }
 
     /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
     pub fn integration_arrays(&mut self) -> (&mut [Vec3], &mut [Vec3], &[Vec3], &[f64]) {
         (&mut self.positions, &mut self.velocities, &self.forces, &self.inverse_masses)
+    }
+
+    /// Mutable angular velocities, torques and inverse moments of inertia at once (for
+    /// integrators; empty when nothing rotates).
+    pub fn rotation_arrays(&mut self) -> (&mut [Vec3], &[Vec3], &[f64]) {
+        (&mut self.angular_velocities, &self.torques, &self.inverse_inertias)
     }
 
     /// Checks every particle's state for NaN/inf, non-positive mass and unknown species.
@@ -289,6 +394,9 @@ impl Particles {
             let id = self.ids[i];
             check_vec(id, "position", self.positions[i])?;
             check_vec(id, "velocity", self.velocities[i])?;
+            if let Some(&w) = self.angular_velocities.get(i) {
+                check_vec(id, "angular velocity", w)?;
+            }
             if !(self.masses[i].is_finite() && self.masses[i] > 0.0) {
                 return Err(CoreError::OutOfRange { field: "mass", value: self.masses[i], allowed: "finite and > 0" });
             }
@@ -315,6 +423,11 @@ impl Particles {
         gather(&mut self.masses, &mut self.scratch_f64, new_to_old);
         gather(&mut self.inverse_masses, &mut self.scratch_f64, new_to_old);
         gather(&mut self.radii, &mut self.scratch_f64, new_to_old);
+        if self.rotates() {
+            gather(&mut self.angular_velocities, &mut self.scratch_vec3, new_to_old);
+            gather(&mut self.torques, &mut self.scratch_vec3, new_to_old);
+            gather(&mut self.inverse_inertias, &mut self.scratch_f64, new_to_old);
+        }
         gather(&mut self.ids, &mut self.scratch_u32, new_to_old);
         gather(&mut self.species, &mut self.scratch_species, new_to_old);
         for (k, &id) in self.ids.iter().enumerate() {
@@ -332,13 +445,38 @@ impl Particles {
         0.5 * self.masses.iter().zip(&self.velocities).map(|(&m, v)| m * v.length_squared()).sum::<f64>()
     }
 
-    /// A 64-bit hash of every particle's position and velocity bits, taken in stable-id order (so it
+    /// Total rotational kinetic energy Σ ½ I ω².
+    pub fn rotational_energy(&self) -> f64 {
+        let inertia = |k: f64| if k > 0.0 { 1.0 / k } else { 0.0 };
+        0.5 * self
+            .inverse_inertias
+            .iter()
+            .zip(&self.angular_velocities)
+            .map(|(&k, w)| inertia(k) * w.length_squared())
+            .sum::<f64>()
+    }
+
+    /// Total angular momentum about the origin, Σ (x × m v + I ω), with positions as stored (for
+    /// closed boxes or particles that have not crossed a periodic face).
+    pub fn angular_momentum(&self) -> Vec3 {
+        let orbital: Vec3 = (0..self.len()).map(|i| self.positions[i].cross(self.masses[i] * self.velocities[i])).sum();
+        let spin: Vec3 = self
+            .inverse_inertias
+            .iter()
+            .zip(&self.angular_velocities)
+            .map(|(&k, &w)| if k > 0.0 { w / k } else { Vec3::ZERO })
+            .sum();
+        orbital + spin
+    }
+
+    /// A 64-bit hash of every particle's position, velocity and angular velocity bits, taken in stable-id order (so it
     /// does not depend on storage order). Equal hashes mean bitwise-equal states.
     pub fn state_hash(&self) -> u64 {
         let mut h = 0x243f_6a88_85a3_08d3_u64;
         for &index in &self.index_of_id {
             let i = index as usize;
-            for v in [self.positions[i], self.velocities[i]] {
+            let spin = self.angular_velocities.get(i).copied();
+            for v in [Some(self.positions[i]), Some(self.velocities[i]), spin].into_iter().flatten() {
                 for c in v.to_array() {
                     h = crate::noise::mix64(h ^ c.to_bits());
                 }
@@ -346,6 +484,17 @@ impl Particles {
         }
         h
     }
+}
+
+/// A particle view for force evaluation plus the arrays forces and torques accumulate into.
+#[derive(Debug)]
+pub struct ForceSplit<'a> {
+    /// What force fields read.
+    pub view: ParticleView<'a>,
+    /// Force per particle.
+    pub force: &'a mut [Vec3],
+    /// Torque per particle (empty when nothing rotates).
+    pub torque: &'a mut [Vec3],
 }
 
 fn check_vec(id: u32, field: &'static str, value: Vec3) -> Result<()> {

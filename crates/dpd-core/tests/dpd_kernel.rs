@@ -14,15 +14,11 @@ fn kernel(a: f64, gamma: f64, rc: f64, step: u64, seed: u64) -> DpdKernel {
 }
 
 fn site(index: usize, id: u32) -> Site {
-    Site { index, id, species: Species(0), mass: 1.0, radius: 0.0 }
+    Site { index, id, species: Species(0), mass: 1.0, radius: 0.0, angular_velocity: Vec3::ZERO }
 }
 
 fn pair(r: Vec3, v: Vec3, id_i: u32, id_j: u32) -> Pair {
     Pair { r, dist: r.length(), v, i: site(0, id_i), j: site(1, id_j) }
-}
-
-fn swapped(p: &Pair) -> Pair {
-    Pair { r: -p.r, dist: p.dist, v: -p.v, i: p.j, j: p.i }
 }
 
 fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
@@ -44,8 +40,8 @@ proptest! {
                          step in 0u64..1_000_000, seed in any::<u64>()) {
         let k = kernel(a, gamma, rc, step, seed);
         let p = pair(r * rc, v, ids.0, ids.1);
-        let f_ij = k.evaluate(&p);
-        let f_ji = k.evaluate(&swapped(&p));
+        let f_ij = k.evaluate(&p, &mut ());
+        let f_ji = k.evaluate(&p.swapped(), &mut ());
         prop_assert_eq!(f_ij.force, -f_ji.force);
         prop_assert_eq!(f_ij.energy, f_ji.energy);
         prop_assert_eq!(f_ij.virial, f_ji.virial);
@@ -56,10 +52,10 @@ proptest! {
                         v in vec3(5.0), step in 0u64..1000) {
         let k = kernel(a, gamma, 1.0, step, 3);
         let p = pair(r, v, 4, 9);
-        let f = k.evaluate(&p).force;
+        let f = k.evaluate(&p, &mut ()).force;
         prop_assert!(f.cross(p.r).length() <= 1e-12 * (f.length() * p.dist).max(1e-300));
         // The virial is r · F for a central force.
-        prop_assert!((k.evaluate(&p).virial - p.r.dot(f)).abs() <= 1e-12 * (1.0 + f.length()));
+        prop_assert!((k.evaluate(&p, &mut ()).virial - p.r.dot(f)).abs() <= 1e-12 * (1.0 + f.length()));
     }
 
     #[test]
@@ -67,7 +63,7 @@ proptest! {
         prop_assume!(dir.length() > 1e-3);
         let k = kernel(25.0, 4.5, rc, 1, 1);
         let p = pair(dir.normalize() * (rc + beyond), v, 1, 2);
-        prop_assert_eq!(k.evaluate(&p), PairResult::default());
+        prop_assert_eq!(k.evaluate(&p, &mut ()), PairResult::default());
         prop_assert_eq!(k.cutoff(Species(0), Species(0)), Some(rc));
     }
 
@@ -79,9 +75,9 @@ proptest! {
         k.begin_step(&StepContext { step: 0, dt: 0.01, seed: 0, domain: &domain });
         let r = s * rc;
         let h = 1e-6 * rc;
-        let energy = |d: f64| k.evaluate(&pair(Vec3::new(d, 0.0, 0.0), Vec3::ZERO, 0, 1)).energy;
+        let energy = |d: f64| k.evaluate(&pair(Vec3::new(d, 0.0, 0.0), Vec3::ZERO, 0, 1), &mut ()).energy;
         let du_dr = (energy(r + h) - energy(r - h)) / (2.0 * h);
-        let f = k.evaluate(&pair(Vec3::new(r, 0.0, 0.0), Vec3::ZERO, 0, 1)).force.x;
+        let f = k.evaluate(&pair(Vec3::new(r, 0.0, 0.0), Vec3::ZERO, 0, 1), &mut ()).force.x;
         prop_assert!((f + du_dr).abs() <= 1e-6 * a, "F = {f}, -dU/dr = {}", -du_dr);
         prop_assert!((f - a * (1.0 - r / rc)).abs() <= 1e-12 * a);
     }
@@ -116,7 +112,7 @@ proptest! {
 #[test]
 fn coincident_particles_get_no_force() {
     let k = kernel(25.0, 4.5, 1.0, 0, 0);
-    let r = k.evaluate(&pair(Vec3::ZERO, Vec3::X, 0, 1));
+    let r = k.evaluate(&pair(Vec3::ZERO, Vec3::X, 0, 1), &mut ());
     assert_eq!(r, PairResult::default());
 }
 

@@ -17,7 +17,7 @@ fn evaluate(
     let ids: Vec<ChannelId> = field.channels().into_iter().map(|s| neighbor.add_channel(s, domain).unwrap()).collect();
     neighbor.update(particles, domain).unwrap();
     let mut force = vec![Vec3::ZERO; particles.len()];
-    let mut out = Accumulators { force: &mut force, energy: 0.0, virial: 0.0 };
+    let mut out = Accumulators { force: &mut force, torque: &mut [], energy: 0.0, virial: 0.0 };
     let ctx = StepContext { step: 3, dt: 0.04, seed: 99, domain };
     field.accumulate(&ctx, &particles.view(), Channels::new(&neighbor, &ids), &mut out).unwrap();
     let (energy, virial) = (out.energy, out.virial);

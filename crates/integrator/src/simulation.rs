@@ -10,6 +10,13 @@ use crate::error::SimError;
 use crate::observables;
 use crate::scheme::VelocityVerlet;
 
+/// `out[i] = rate[i] + shift · inverse[i] · push[i]`: the predicted (angular) velocity of the
+/// modified velocity-Verlet scheme.
+fn predict(out: &mut Vec<Vec3>, rate: &[Vec3], push: &[Vec3], inverse: &[f64], shift: f64) {
+    out.clear();
+    out.extend(rate.iter().zip(push.iter().zip(inverse)).map(|(&v, (&f, &k))| v + (shift * k) * f));
+}
+
 /// Particles per parallel work item of the element-wise integration loops.
 const PARALLEL_CHUNK: usize = 4096;
 
@@ -75,7 +82,7 @@ impl SimulationBuilder {
         let scheme = VelocityVerlet::new(dt, self.lambda)?;
         let mut particles = self.particles;
         particles.validate()?;
-        self.forces.check(&particles)?;
+        self.forces.check(&particles, &StepContext { step: 0, dt, seed, domain: &self.domain })?;
         let mut neighbor = match self.neighbor {
             Some(n) => n,
             None => Box::new(VerletList::new(self.skin)?),
@@ -93,7 +100,6 @@ impl SimulationBuilder {
                 forces.particles_reordered(perm);
             }
         }
-        let predicted = if scheme.needs_prediction() { vec![Vec3::ZERO; particles.len()] } else { Vec::new() };
         Ok(Simulation {
             particles,
             domain: self.domain,
@@ -103,7 +109,8 @@ impl SimulationBuilder {
             scheme,
             step: 0,
             seed,
-            predicted,
+            predicted: Vec::new(),
+            predicted_spin: Vec::new(),
             energy: 0.0,
             virial: 0.0,
             forces_current: false,
@@ -134,6 +141,7 @@ pub struct Simulation {
     step: u64,
     seed: u64,
     predicted: Vec<Vec3>,
+    predicted_spin: Vec<Vec3>,
     energy: f64,
     virial: f64,
     forces_current: bool,
@@ -162,7 +170,8 @@ impl Simulation {
         Ok(())
     }
 
-    /// Advances one step.
+    /// Advances one step: a half kick of v (and ω), a drift of x, the neighbour update, the new
+    /// forces (and torques), and the second half kick.
     pub fn advance(&mut self) -> Result<(), SimError> {
         if !self.forces_current {
             self.compute_forces()?;
@@ -177,6 +186,7 @@ impl Simulation {
                 },
             );
         }
+        self.kick_rotation(0.5 * dt);
         self.step += 1;
         self.forces_current = false;
         let report = self.neighbor.update(&mut self.particles, &self.domain)?;
@@ -186,6 +196,7 @@ impl Simulation {
             }
         }
         self.compute_forces()?;
+        let spin_finite = self.kick_rotation(0.5 * dt);
         let (x, v, f, inv_m) = self.particles.integration_arrays();
         let finite = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).fold(
             || true,
@@ -194,36 +205,59 @@ impl Simulation {
                 ok & v.is_finite() & x.is_finite()
             },
         );
-        if finite.reduce(|| true, |a, b| a & b) {
+        if finite.reduce(|| true, |a, b| a & b) && spin_finite {
             return Ok(());
         }
         let p = &self.particles;
-        let i = (0..p.len()).find(|&i| !(p.velocities()[i].is_finite() && p.positions()[i].is_finite())).unwrap_or(0);
-        let (quantity, value) =
-            if p.positions()[i].is_finite() { ("velocity", p.velocities()[i]) } else { ("position", p.positions()[i]) };
+        let spin = |i: usize| p.angular_velocities().get(i).copied().unwrap_or(Vec3::ZERO);
+        let i = (0..p.len())
+            .find(|&i| !(p.velocities()[i].is_finite() && p.positions()[i].is_finite() && spin(i).is_finite()))
+            .unwrap_or(0);
+        let (quantity, value) = if !p.positions()[i].is_finite() {
+            ("position", p.positions()[i])
+        } else if !p.velocities()[i].is_finite() {
+            ("velocity", p.velocities()[i])
+        } else {
+            ("angular velocity", spin(i))
+        };
         Err(SimError::BlowUp { step: self.step, id: p.ids()[i], quantity, value })
+    }
+
+    /// ω += `half_dt` T / I for every rotating particle; returns whether every ω is finite.
+    fn kick_rotation(&mut self, half_dt: f64) -> bool {
+        let (w, t, inv_i) = self.particles.rotation_arrays();
+        w.par_iter_mut()
+            .zip(t.par_iter().zip(inv_i))
+            .with_min_len(PARALLEL_CHUNK)
+            .fold(
+                || true,
+                |ok, (w, (t, inv_i))| {
+                    *w += (half_dt * inv_i) * *t;
+                    ok & w.is_finite()
+                },
+            )
+            .reduce(|| true, |a, b| a & b)
     }
 
     /// Evaluates all force fields for the current configuration (at step [`Simulation::step`]).
     fn compute_forces(&mut self) -> Result<(), SimError> {
         let dt = self.scheme.dt();
-        let predicted = if self.scheme.needs_prediction() {
+        let (predicted, predicted_spin) = if self.scheme.needs_prediction() {
             let shift = (self.scheme.lambda() - 0.5) * dt;
-            self.predicted.resize(self.particles.len(), Vec3::ZERO);
-            let (v, f, inv_m) = (self.particles.velocities(), self.particles.forces(), self.particles.inverse_masses());
-            for (i, p) in self.predicted.iter_mut().enumerate() {
-                *p = v[i] + (shift * inv_m[i]) * f[i];
-            }
-            Some(self.predicted.as_slice())
+            let p = &self.particles;
+            predict(&mut self.predicted, p.velocities(), p.forces(), p.inverse_masses(), shift);
+            predict(&mut self.predicted_spin, p.angular_velocities(), p.torques(), p.inverse_inertias(), shift);
+            (Some(self.predicted.as_slice()), Some(self.predicted_spin.as_slice()))
         } else {
-            None
+            (None, None)
         };
-        let (view, force) = self.particles.split_for_forces(predicted)?;
-        force.fill(Vec3::ZERO);
-        let mut out = Accumulators { force, energy: 0.0, virial: 0.0 };
+        let split = self.particles.split_for_forces(predicted, predicted_spin)?;
+        split.force.fill(Vec3::ZERO);
+        split.torque.fill(Vec3::ZERO);
+        let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
         let ctx = StepContext { step: self.step, dt, seed: self.seed, domain: &self.domain };
         let channels = Channels::new(self.neighbor.as_ref(), &self.channel_ids);
-        self.forces.accumulate(&ctx, &view, channels, &mut out)?;
+        self.forces.accumulate(&ctx, &split.view, channels, &mut out)?;
         self.energy = out.energy;
         self.virial = out.virial;
         self.forces_current = true;
@@ -271,6 +305,11 @@ impl Simulation {
     /// The neighbour structure.
     pub fn neighbor(&self) -> &dyn Neighbor {
         self.neighbor.as_ref()
+    }
+
+    /// The force fields, in evaluation order (to read a field's state, e.g. contact history).
+    pub fn forces(&self) -> &ForceSum {
+        &self.forces
     }
 
     /// Potential energy of the last force evaluation.

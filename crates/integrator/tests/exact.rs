@@ -13,17 +13,19 @@ struct Spring {
 }
 
 impl PairKernel for Spring {
+    type History = ();
     fn species_count(&self) -> u16 {
         1
     }
     fn cutoff(&self, _: Species, _: Species) -> Option<f64> {
         Some(2.0)
     }
-    fn evaluate(&self, pair: &Pair) -> PairResult {
+    fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
         PairResult {
             force: -self.k * pair.r,
             energy: 0.5 * self.k * pair.dist * pair.dist,
             virial: -self.k * pair.dist * pair.dist,
+            ..Default::default()
         }
     }
 }

@@ -1,6 +1,10 @@
 //! The pair list every neighbour structure produces: compressed rows plus a reverse index.
 
 use std::ops::Range;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Source of build stamps: every list build in the process gets a fresh one.
+static NEXT_STAMP: AtomicU64 = AtomicU64::new(1);
 
 /// Pairs in compressed-row form: row `i` holds the partners `j` of particle `i` (storage
 /// indices), each unordered pair once over the whole list.
@@ -17,6 +21,8 @@ pub struct PairList {
     partners: Vec<u32>,
     phase_offsets: Vec<u32>,
     phase_blocks: Vec<u32>,
+    /// Unique per build (0 = never built): lets per-slot state notice that the slots changed.
+    stamp: u64,
     /// Reused buffers of the schedule builder (not part of the list's value).
     touched: Vec<[(u32, u32); 2]>,
     phases: Vec<Vec<u32>>,
@@ -37,6 +43,12 @@ impl PairList {
     /// Number of particles the list was built for.
     pub fn particle_count(&self) -> usize {
         self.offsets.len().saturating_sub(1)
+    }
+
+    /// A number unique to this build of the list (a fresh one at every rebuild, 0 if never
+    /// built): state kept per slot must be re-keyed when it changes.
+    pub fn stamp(&self) -> u64 {
+        self.stamp
     }
 
     /// Number of pairs.
@@ -97,6 +109,7 @@ impl PairList {
         self.offsets.reserve(n + 1);
         self.offsets.push(0);
         self.partners.clear();
+        self.stamp = NEXT_STAMP.fetch_add(1, Ordering::Relaxed);
     }
 
     /// Appends a partner to the current row.

@@ -1,0 +1,189 @@
+//! Per-contact state of pair kernels (DEM tangential history), keyed by stable ids.
+//!
+//! A kernel with state reads the value *committed* at the end of the previous step and writes
+//! the value of the current step; the current values become the committed ones when the next
+//! step is evaluated. Evaluating the same step twice (after the user edited particles, say)
+//! therefore gives the same result: a force evaluation is a pure function of the configuration
+//! and the committed history.
+//!
+//! A contact is identified by the stable ids of its two particles as (min id, max id); a kernel
+//! with state always sees the lower id as particle i, so a direction stored in the history (the
+//! tangential spring ξ) is that of the lower-id particle relative to the higher-id one. A value
+//! equal to `Default::default()` means "no contact" and is not stored.
+
+use crate::neighbor::PairList;
+
+/// One stored contact: the stable ids (`low` < `high`) and the state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HistoryEntry<H> {
+    /// The lower stable id.
+    pub low: u32,
+    /// The higher stable id (for a wall: the wall's index, see [`crate::wall`]).
+    pub high: u32,
+    /// The state, oriented from `low` to `high`.
+    pub state: H,
+}
+
+/// Committed and current values of a per-slot state, with the step they belong to.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct StepBuffers<H> {
+    pub(crate) committed: Vec<H>,
+    pub(crate) current: Vec<H>,
+    step: Option<u64>,
+}
+
+impl<H: Copy + Default> StepBuffers<H> {
+    /// Prepares evaluation of `step`: the previous step's values become the committed ones when
+    /// the step changed. Both arrays are resized to `len` (new slots hold no contact).
+    pub(crate) fn begin(&mut self, step: u64, len: usize) {
+        if self.step.is_some_and(|s| s != step) {
+            std::mem::swap(&mut self.committed, &mut self.current);
+        }
+        self.step = Some(step);
+        self.committed.resize(len, H::default());
+        self.current.resize(len, H::default());
+    }
+
+    /// Sets the committed values for `step` (restart), as if `step` had not been evaluated yet.
+    pub(crate) fn restore(&mut self, step: u64, committed: Vec<H>) {
+        self.current = vec![H::default(); committed.len()];
+        self.committed = committed;
+        self.step = Some(step);
+    }
+
+    /// The step last prepared.
+    pub(crate) fn step(&self) -> Option<u64> {
+        self.step
+    }
+}
+
+fn key(a: u32, b: u32) -> u64 {
+    ((a.min(b) as u64) << 32) | a.max(b) as u64
+}
+
+/// Per-slot history of one pair list, re-keyed through stable ids whenever the list is rebuilt.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PairHistory<H> {
+    buffers: StepBuffers<H>,
+    /// (min id, max id) of every slot of the list the buffers are aligned with.
+    keys: Vec<u64>,
+    stamp: u64,
+    /// Contacts from a restart, to be placed at the next evaluation.
+    restored: Option<Vec<(u64, H)>>,
+    scratch: Vec<(u64, H)>,
+}
+
+impl<H: Copy + Default + PartialEq> PairHistory<H> {
+    /// Prepares evaluation of `step` over `list` (storage ids `ids`), moving every stored contact
+    /// to its slot in `list` if the list was rebuilt since the last evaluation.
+    pub(crate) fn begin(&mut self, step: u64, list: &PairList, ids: &[u32]) {
+        if std::mem::size_of::<H>() == 0 {
+            return;
+        }
+        let rebuilt = list.stamp() != self.stamp || self.restored.is_some();
+        let old_len = self.keys.len();
+        self.buffers.begin(step, old_len);
+        if !rebuilt {
+            return;
+        }
+        let mut active = std::mem::take(&mut self.scratch);
+        active.clear();
+        match self.restored.take() {
+            Some(restored) => active.extend(restored),
+            None => active.extend(
+                self.keys
+                    .iter()
+                    .zip(&self.buffers.committed)
+                    .filter(|(_, h)| **h != H::default())
+                    .map(|(&k, &h)| (k, h)),
+            ),
+        }
+        active.sort_unstable_by_key(|&(k, _)| k);
+        self.keys.clear();
+        for i in 0..list.particle_count() {
+            for &j in &list.partners()[list.row(i)] {
+                self.keys.push(key(ids[i], ids[j as usize]));
+            }
+        }
+        self.buffers.committed.clear();
+        self.buffers.committed.extend(self.keys.iter().map(|k| match active.binary_search_by_key(k, |&(a, _)| a) {
+            Ok(pos) => active[pos].1,
+            Err(_) => H::default(),
+        }));
+        self.buffers.current.clear();
+        self.buffers.current.resize(self.keys.len(), H::default());
+        self.stamp = list.stamp();
+        self.scratch = active;
+    }
+
+    /// Committed values (read) and current values (written), one per slot.
+    pub(crate) fn slots(&mut self) -> (&[H], &mut [H]) {
+        (&self.buffers.committed, &mut self.buffers.current)
+    }
+
+    /// The stored contacts as committed before the evaluation of step `step` (returned), sorted.
+    pub(crate) fn export(&self) -> (Option<u64>, Vec<HistoryEntry<H>>) {
+        let entries = match &self.restored {
+            Some(restored) => restored.iter().map(|&(k, h)| entry(k, h)).collect(),
+            None => {
+                let mut v: Vec<_> = self
+                    .keys
+                    .iter()
+                    .zip(&self.buffers.committed)
+                    .filter(|(_, h)| **h != H::default())
+                    .map(|(&k, &h)| entry(k, h))
+                    .collect();
+                v.sort_unstable_by_key(|e| (e.low, e.high));
+                v
+            }
+        };
+        (self.buffers.step(), entries)
+    }
+
+    /// Restores contacts exported by [`PairHistory::export`] for `step`.
+    pub(crate) fn restore(&mut self, step: u64, entries: &[HistoryEntry<H>]) {
+        self.restored = Some(entries.iter().map(|e| (key(e.low, e.high), e.state)).collect());
+        self.buffers.restore(step, Vec::new());
+        self.keys.clear();
+    }
+}
+
+fn entry<H>(k: u64, state: H) -> HistoryEntry<H> {
+    HistoryEntry { low: (k >> 32) as u32, high: k as u32, state }
+}
+
+/// Per-particle history against fixed objects (walls), indexed by stable id.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct IdHistory<H> {
+    pub(crate) buffers: StepBuffers<H>,
+}
+
+impl<H: Copy + Default + PartialEq> IdHistory<H> {
+    /// Prepares evaluation of `step` for ids below `id_count`.
+    pub(crate) fn begin(&mut self, step: u64, id_count: usize) {
+        self.buffers.begin(step, id_count);
+    }
+
+    /// The stored contacts (`object` as the `high` field), committed before `step` (returned).
+    pub(crate) fn export(&self, object: u32) -> (Option<u64>, Vec<HistoryEntry<H>>) {
+        let entries = self
+            .buffers
+            .committed
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| **h != H::default())
+            .map(|(id, &state)| HistoryEntry { low: id as u32, high: object, state })
+            .collect();
+        (self.buffers.step(), entries)
+    }
+
+    /// Restores the contacts of `entries` whose `high` field is `object`, for `step`.
+    pub(crate) fn restore(&mut self, step: u64, object: u32, entries: &[HistoryEntry<H>]) {
+        let len = entries.iter().map(|e| e.low as usize + 1).max().unwrap_or(0);
+        let mut committed = vec![H::default(); len];
+        for e in entries.iter().filter(|e| e.high == object) {
+            committed[e.low as usize] = e.state;
+        }
+        self.buffers.restore(step, committed);
+    }
+}
