@@ -28,6 +28,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod validation;
+
 pub use coupling;
 pub use dem_contact as dem;
 pub use dpd_core as core;

@@ -100,6 +100,18 @@ pub enum CoreError {
         /// Which law sets the limit and why, e.g. "DEM contacts of species 0-0 (t_c/50)".
         context: String,
     },
+    /// A grain's radius lies outside the range its species was declared with.
+    #[error("particle id {id} has radius {radius}: its species' grains must have radii in [{min}, {max}]")]
+    GrainRadius {
+        /// Stable id of the particle.
+        id: u32,
+        /// Its radius.
+        radius: f64,
+        /// Smallest radius declared for the species.
+        min: f64,
+        /// Largest radius declared for the species.
+        max: f64,
+    },
     /// Two particles start overlapping more than a force law allows.
     #[error("particles {a} and {b} start with overlap {overlap}, more than the allowed {limit}")]
     InitialOverlap {

@@ -13,10 +13,21 @@ pub struct StepContext<'a> {
     pub step: u64,
     /// Time step.
     pub dt: f64,
+    /// λ of the modified velocity-Verlet scheme: the velocities forces see are
+    /// v(t − Δt) + λ Δt a(t − Δt) (0.5 = plain velocity-Verlet, the half-step velocity), so a
+    /// law that wants v(t) extrapolates by (1 − λ) Δt.
+    pub lambda: f64,
     /// The run's master seed (stochastic forces derive their noise from it).
     pub seed: u64,
     /// The simulation box.
     pub domain: &'a Domain,
+}
+
+impl<'a> StepContext<'a> {
+    /// The context of step `step` with time step `dt`, seed `seed`, box `domain` and λ = 0.5.
+    pub fn new(step: u64, dt: f64, seed: u64, domain: &'a Domain) -> Self {
+        Self { step, dt, lambda: 0.5, seed, domain }
+    }
 }
 
 /// Where force fields add their results.

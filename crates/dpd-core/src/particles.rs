@@ -150,6 +150,8 @@ pub struct Particles {
     torques: Vec<Vec3>,
     /// Empty, or one entry per particle when any particle rotates (0 = does not rotate).
     inverse_inertias: Vec<f64>,
+    /// Whether the rotational arrays are in use.
+    rotating: bool,
     index_of_id: Vec<u32>,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
@@ -193,10 +195,11 @@ impl Particles {
         require_positive("mass", init.mass)?;
         require_non_negative("radius", init.radius)?;
         let inertia = require_non_negative("inertia", init.moment_of_inertia())?;
-        if inertia > 0.0 && !self.rotates() {
+        if inertia > 0.0 && !self.rotating {
             self.angular_velocities = vec![Vec3::ZERO; self.ids.len()];
             self.torques = vec![Vec3::ZERO; self.ids.len()];
             self.inverse_inertias = vec![0.0; self.ids.len()];
+            self.rotating = true;
         }
         if self.rotates() {
             check_vec(id, "angular velocity", init.angular_velocity)?;
@@ -284,7 +287,7 @@ impl Particles {
 
     /// Whether any particle rotates (then the rotational arrays hold one entry per particle).
     pub fn rotates(&self) -> bool {
-        !self.inverse_inertias.is_empty()
+        self.rotating
     }
 
     /// Angular velocities (empty when nothing rotates).

@@ -9,7 +9,7 @@ use proptest::prelude::*;
 fn kernel(a: f64, gamma: f64, rc: f64, step: u64, seed: u64) -> DpdKernel {
     let mut k = DpdKernel::fluid(DpdPair::new(a, gamma, rc).unwrap(), 1.0).unwrap();
     let domain = Domain::periodic_cube(10.0).unwrap();
-    k.begin_step(&StepContext { step, dt: 0.04, seed, domain: &domain });
+    k.begin_step(&StepContext::new(step, 0.04, seed, &domain));
     k
 }
 
@@ -72,7 +72,7 @@ proptest! {
         // gamma = 0 and kT = 0 leave the conservative part alone.
         let mut k = DpdKernel::fluid(DpdPair::new(a, 0.0, rc).unwrap(), 0.0).unwrap();
         let domain = Domain::periodic_cube(10.0).unwrap();
-        k.begin_step(&StepContext { step: 0, dt: 0.01, seed: 0, domain: &domain });
+        k.begin_step(&StepContext::new(0, 0.01, 0, &domain));
         let r = s * rc;
         let h = 1e-6 * rc;
         let energy = |d: f64| k.evaluate(&pair(Vec3::new(d, 0.0, 0.0), Vec3::ZERO, 0, 1), &mut ()).energy;
@@ -121,7 +121,7 @@ fn random_force_scales_with_sigma_over_sqrt_dt() {
     // kT = 2, gamma = 4.5 -> sigma = 3 sqrt(2); at dt = 0.04 the random magnitude is sigma w θ / 0.2.
     let mut k = DpdKernel::fluid(DpdPair::new(0.0, 4.5, 1.0).unwrap(), 2.0).unwrap();
     let domain = Domain::periodic_cube(10.0).unwrap();
-    k.begin_step(&StepContext { step: 5, dt: 0.04, seed: 11, domain: &domain });
+    k.begin_step(&StepContext::new(5, 0.04, 11, &domain));
     let p = pair(Vec3::new(0.5, 0.0, 0.0), Vec3::ZERO, 3, 8);
     let theta = k.noise().theta(3, 8);
     let expected = (2.0f64 * 4.5 * 2.0).sqrt() * 0.5 * theta / 0.2;

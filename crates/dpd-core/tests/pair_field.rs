@@ -18,7 +18,7 @@ fn evaluate(
     neighbor.update(particles, domain).unwrap();
     let mut force = vec![Vec3::ZERO; particles.len()];
     let mut out = Accumulators { force: &mut force, torque: &mut [], energy: 0.0, virial: 0.0 };
-    let ctx = StepContext { step: 3, dt: 0.04, seed: 99, domain };
+    let ctx = StepContext::new(3, 0.04, 99, domain);
     field.accumulate(&ctx, &particles.view(), Channels::new(&neighbor, &ids), &mut out).unwrap();
     let (energy, virial) = (out.energy, out.virial);
     // Report in stable-id order so different storage orders compare.

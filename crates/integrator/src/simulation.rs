@@ -82,7 +82,8 @@ impl SimulationBuilder {
         let scheme = VelocityVerlet::new(dt, self.lambda)?;
         let mut particles = self.particles;
         particles.validate()?;
-        self.forces.check(&particles, &StepContext { step: 0, dt, seed, domain: &self.domain })?;
+        self.forces
+            .check(&particles, &StepContext { step: 0, dt, lambda: scheme.lambda(), seed, domain: &self.domain })?;
         let mut neighbor = match self.neighbor {
             Some(n) => n,
             None => Box::new(VerletList::new(self.skin)?),
@@ -255,7 +256,8 @@ impl Simulation {
         split.force.fill(Vec3::ZERO);
         split.torque.fill(Vec3::ZERO);
         let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
-        let ctx = StepContext { step: self.step, dt, seed: self.seed, domain: &self.domain };
+        let ctx =
+            StepContext { step: self.step, dt, lambda: self.scheme.lambda(), seed: self.seed, domain: &self.domain };
         let channels = Channels::new(self.neighbor.as_ref(), &self.channel_ids);
         self.forces.accumulate(&ctx, &split.view, channels, &mut out)?;
         self.energy = out.energy;

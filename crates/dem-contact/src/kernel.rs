@@ -1,0 +1,561 @@
+//! The DEM contact law as a [`PairKernel`]: linear spring-dashpot normal force, tangential
+//! spring-dashpot with history and Coulomb truncation, torques from each sphere's lever arm.
+
+use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
+use dpd_core::{Pair, PairKernel, PairResult, Particles, Species, StepContext, Vec3};
+
+use crate::law::ContactLaw;
+use crate::spring_dashpot::{collision_time, effective_mass, sphere_mass};
+
+/// What ends a contact when the damped normal force k_n δ − C_n v_n would turn attractive
+/// while the spheres still overlap (on the way out).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactEnd {
+    /// The force may pull until the overlap is zero: the restitution is exactly e_n and the
+    /// contact lasts exactly t_c (seed Eqs. 15 and 18). The default.
+    #[default]
+    ZeroOverlap,
+    /// The normal force is clamped at zero (LAMMPS `limit_damping`): the spheres part earlier
+    /// and rebound with a restitution larger than e_n
+    /// ([`crate::spring_dashpot::clamped_contact`] gives it).
+    ClampedForce,
+}
+
+/// When in a time step the contact force acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactTiming {
+    /// The default: the force evaluated at step t stands for the interval [t − Δt/2, t + Δt/2],
+    /// over which the overlap is extrapolated linearly; only the part of the interval in
+    /// contact counts (so contacts begin and end inside a step), and the dashpot uses the pair's
+    /// own implicit estimate of the normal velocity at t. This removes the dependence of the
+    /// restitution on where in a step a contact begins (worst phase within 0.3 % of e_n at
+    /// Δt = t_c/50, against ±3 % for [`ContactTiming::StepPoints`]). Pairs up to
+    /// `lookahead` apart (see [`DemKernel::with_lookahead`]) are examined.
+    #[default]
+    WithinStep,
+    /// The force from the state at the step alone, dashpot on the velocities handed in
+    /// (LAMMPS `gran/hooke/history` with `fix nve/sphere`): no force unless δ > 0.
+    StepPoints,
+}
+
+/// The state one contact keeps between steps. Default = no contact.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactHistory {
+    /// The tangential spring ξ (length): the accumulated tangential displacement of the lower-id
+    /// particle's contact point relative to the higher-id one's (or the wall's), kept in the
+    /// current tangent plane. Zero when the spheres do not touch.
+    pub displacement: Vec3,
+    /// The normal approach rate −v_c·n handed in at the previous step, when the pair was examined
+    /// then (within the lookahead of [`ContactTiming::WithinStep`]).
+    pub previous_approach: Option<f64>,
+    /// The normal force magnitude of the previous step.
+    pub previous_normal_force: f64,
+}
+
+/// The force of one contact, split into its parts (force on i).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactForces {
+    /// Overlap δ = R_i + R_j − |r| (≤ 0: no contact, all forces zero).
+    pub overlap: f64,
+    /// Unit normal from j to i.
+    pub normal: Vec3,
+    /// Normal force on i, (k_n δ − C_n v_n) n (clamped at zero under [`ContactEnd::ClampedForce`]).
+    pub normal_force: Vec3,
+    /// Tangential force on i, |F_t| ≤ μ |F_n|.
+    pub tangential_force: Vec3,
+    /// Whether the Coulomb limit truncated the tangential force (the contact slides).
+    pub sliding: bool,
+    /// Torque on i, (−l_i n) × F_t with lever l_i = R_i − δ/2.
+    pub torque_i: Vec3,
+    /// Torque on j, (l_j n) × (−F_t) with lever l_j = R_j − δ/2.
+    pub torque_j: Vec3,
+    /// Elastic energy ½ k_n δ² + ½ k_t |ξ|².
+    pub energy: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    None,
+    Grain { density: f64, min_radius: f64, max_radius: f64 },
+    Wall,
+}
+
+/// Linear spring-dashpot contacts between grains (and against walls of a wall species).
+///
+/// Each species is declared a grain species (density and radius range: the range sets the
+/// neighbour cutoff R_a,max + R_b,max) or a wall species; each interacting species pair gets a
+/// [`ContactLaw`]. Geometry (PHYSICS §2): n = (x_i − x_j)/|x_i − x_j|, δ = R_i + R_j − |x_i − x_j|,
+/// contact point at lever l_i = R_i − δ/2 from i along −n and l_j = R_j − δ/2 from j along +n
+/// (the same point, so angular momentum is conserved exactly), relative surface velocity
+/// v_c = v_i − v_j − (l_i ω_i + l_j ω_j) × n.
+///
+/// Each evaluation adds v_t Δt to ξ after rotating ξ into the current tangent plane (its length
+/// kept), and when |−k_t ξ − C_t v_t| exceeds μ|F_n| scales the force to μ|F_n| and sets
+/// ξ = −(F_t + C_t v_t)/k_t (as LAMMPS `gran/hooke/history`).
+///
+/// ```
+/// use dem_contact::{ContactLaw, DemKernel};
+/// use dpd_core::Species;
+/// // Two grain species (Al-like and HDPE-like) with diameters 4-9 and a wall species.
+/// let kernel = DemKernel::new(3).unwrap()
+///     .with_grains(Species(0), 2.7, 2.0, 4.5).unwrap()
+///     .with_grains(Species(1), 0.95, 2.0, 4.5).unwrap()
+///     .with_wall(Species(2)).unwrap()
+///     .with_law_for_all(ContactLaw::new(1.0e5, 0.5, 0.3).unwrap()).unwrap();
+/// let dt = kernel.stable_time_step().unwrap(); // t_c / 50 of the lightest contact
+/// assert!(dt > 0.0);
+/// ```
+#[derive(Debug, Clone)]
+pub struct DemKernel {
+    species_count: u16,
+    roles: Vec<Role>,
+    laws: Vec<Option<ContactLaw>>,
+    end: ContactEnd,
+    timing: ContactTiming,
+    lookahead: f64,
+    min_steps_per_contact: f64,
+    max_initial_overlap: f64,
+    dt: f64,
+    /// Time from the velocities handed in to the evaluation instant, (1 − λ) Δt.
+    lead: f64,
+}
+
+impl DemKernel {
+    /// A kernel for `species_count` species (1..=64), none of which interacts yet.
+    pub fn new(species_count: u16) -> Result<Self> {
+        if !(1..=64).contains(&species_count) {
+            return Err(CoreError::OutOfRange {
+                field: "species_count",
+                value: species_count as f64,
+                allowed: "in 1..=64",
+            });
+        }
+        let n = species_count as usize;
+        Ok(Self {
+            species_count,
+            roles: vec![Role::None; n],
+            laws: vec![None; n * n],
+            end: ContactEnd::default(),
+            timing: ContactTiming::default(),
+            lookahead: 0.05,
+            min_steps_per_contact: 50.0,
+            max_initial_overlap: 0.01,
+            dt: 0.0,
+            lead: 0.0,
+        })
+    }
+
+    fn species_index(&self, s: Species) -> Result<usize> {
+        if s.0 < self.species_count {
+            Ok(s.index())
+        } else {
+            Err(CoreError::UnknownSpecies { species: s.0, count: self.species_count, context: "the DEM kernel" })
+        }
+    }
+
+    /// Declares `species` grains of mass density `density` (> 0) with radii in
+    /// [`min_radius`, `max_radius`] (0 < min ≤ max).
+    pub fn with_grains(mut self, species: Species, density: f64, min_radius: f64, max_radius: f64) -> Result<Self> {
+        let k = self.species_index(species)?;
+        require_positive("grain density", density)?;
+        require_positive("grain min_radius", min_radius)?;
+        require_positive("grain max_radius", max_radius)?;
+        if max_radius < min_radius {
+            return Err(CoreError::OutOfRange {
+                field: "grain max_radius",
+                value: max_radius,
+                allowed: ">= min_radius",
+            });
+        }
+        self.roles[k] = Role::Grain { density, min_radius, max_radius };
+        Ok(self)
+    }
+
+    /// Declares `species` a wall species (infinite mass, radius 0; see [`dpd_core::PlaneWalls`]).
+    pub fn with_wall(mut self, species: Species) -> Result<Self> {
+        let k = self.species_index(species)?;
+        self.roles[k] = Role::Wall;
+        Ok(self)
+    }
+
+    /// Sets the law between species `a` and `b` (either order; not between two walls).
+    pub fn with_law(mut self, a: Species, b: Species, law: ContactLaw) -> Result<Self> {
+        let (ka, kb) = (self.species_index(a)?, self.species_index(b)?);
+        for (k, s) in [(ka, a), (kb, b)] {
+            if self.roles[k] == Role::None {
+                return Err(CoreError::UnknownSpecies {
+                    species: s.0,
+                    count: self.species_count,
+                    context: "the DEM kernel's grain or wall species (declare it with with_grains or with_wall first)",
+                });
+            }
+        }
+        if self.roles[ka] == Role::Wall && self.roles[kb] == Role::Wall {
+            return Err(CoreError::UnknownSpecies {
+                species: b.0,
+                count: self.species_count,
+                context: "a wall-wall contact law (walls do not touch each other)",
+            });
+        }
+        let n = self.species_count as usize;
+        self.laws[ka * n + kb] = Some(law);
+        self.laws[kb * n + ka] = Some(law);
+        Ok(self)
+    }
+
+    /// Sets `law` for every pair of declared species (grain-grain and grain-wall).
+    pub fn with_law_for_all(mut self, law: ContactLaw) -> Result<Self> {
+        for a in 0..self.species_count {
+            for b in a..self.species_count {
+                let (ra, rb) = (self.roles[a as usize], self.roles[b as usize]);
+                let declared = ra != Role::None && rb != Role::None;
+                if declared && !(ra == Role::Wall && rb == Role::Wall) {
+                    self = self.with_law(Species(a), Species(b), law)?;
+                }
+            }
+        }
+        Ok(self)
+    }
+
+    /// Chooses what ends a contact (default [`ContactEnd::ZeroOverlap`]).
+    pub fn with_contact_end(mut self, end: ContactEnd) -> Self {
+        self.end = end;
+        self
+    }
+
+    /// Chooses when in a step the contact force acts (default [`ContactTiming::WithinStep`]).
+    pub fn with_timing(mut self, timing: ContactTiming) -> Self {
+        self.timing = timing;
+        self
+    }
+
+    /// How far apart (surface gap, same unit as the radii; default 0.05) two grains may be and
+    /// still be examined for a contact beginning within the step: gaps up to |approach speed| ×
+    /// Δt/2 matter, so the default serves approach speeds up to 0.1/Δt.
+    pub fn with_lookahead(mut self, gap: f64) -> Result<Self> {
+        self.lookahead = require_non_negative("lookahead", gap)?;
+        Ok(self)
+    }
+
+    /// The fewest steps per collision time a run may use (default 50, as the seed): a time step
+    /// above t_c / `steps` of the shortest contact is an error at start.
+    pub fn with_min_steps_per_contact(mut self, steps: f64) -> Result<Self> {
+        if !(steps.is_finite() && steps >= 1.0) {
+            return Err(CoreError::OutOfRange { field: "min_steps_per_contact", value: steps, allowed: ">= 1" });
+        }
+        self.min_steps_per_contact = steps;
+        Ok(self)
+    }
+
+    /// The largest initial overlap allowed, as a fraction of the smaller diameter (default
+    /// 0.01); a larger one is an error at start.
+    pub fn with_max_initial_overlap(mut self, fraction: f64) -> Result<Self> {
+        self.max_initial_overlap = require_non_negative("max_initial_overlap", fraction)?;
+        Ok(self)
+    }
+
+    /// The law between two species, if any.
+    pub fn law(&self, a: Species, b: Species) -> Option<&ContactLaw> {
+        self.laws.get(a.index() * self.species_count as usize + b.index())?.as_ref()
+    }
+
+    /// What ends a contact.
+    pub fn contact_end(&self) -> ContactEnd {
+        self.end
+    }
+
+    /// When in a step the contact force acts.
+    pub fn timing(&self) -> ContactTiming {
+        self.timing
+    }
+
+    fn radius_limits(&self, s: usize) -> (f64, f64) {
+        match self.roles[s] {
+            Role::Grain { min_radius, max_radius, .. } => (min_radius, max_radius),
+            _ => (0.0, 0.0),
+        }
+    }
+
+    /// Collision time t_c of a contact between species `a` and `b` with effective mass
+    /// `effective_mass` (corrected seed Eq. 18).
+    pub fn collision_time(&self, a: Species, b: Species, effective_mass: f64) -> Result<f64> {
+        let law = self.law(a, b).ok_or(CoreError::UnknownSpecies {
+            species: b.0,
+            count: self.species_count,
+            context: "the DEM kernel's laws (no law for this species pair)",
+        })?;
+        collision_time(law.normal_stiffness(), law.normal_damping_for(effective_mass), effective_mass)
+    }
+
+    /// The stable time step: t_c / (min steps per contact, default 50) of the shortest contact
+    /// the declared species can make, between the lightest grains (density and smallest
+    /// radius) or a lightest grain and a wall.
+    pub fn stable_time_step(&self) -> Result<f64> {
+        let lightest = |s: usize| match self.roles[s] {
+            Role::Grain { density, min_radius, .. } => sphere_mass(min_radius, density).map(|m| Some([m, m])),
+            Role::Wall => Ok(Some([f64::INFINITY; 2])),
+            Role::None => Ok(None),
+        };
+        let masses = (0..self.roles.len()).map(lightest).collect::<Result<Vec<_>>>()?;
+        self.time_step_limit(&masses).map(|(dt, _)| dt)
+    }
+
+    /// The smallest t_c / min-steps over the laws, given the two lightest masses per species
+    /// (None: absent; ∞ for walls and missing second grains).
+    fn time_step_limit(&self, lightest: &[Option<[f64; 2]>]) -> Result<(f64, String)> {
+        let n = self.species_count as usize;
+        let mut best = (f64::INFINITY, String::from("no DEM contact"));
+        for a in 0..n {
+            for b in a..n {
+                let (Some(_), Some(ma), Some(mb)) = (self.laws[a * n + b], lightest[a], lightest[b]) else { continue };
+                let (m1, m2) = if a == b { (ma[0], ma[1]) } else { (ma[0], mb[0]) };
+                let m_eff = match (m1 == f64::INFINITY, m2 == f64::INFINITY) {
+                    (true, true) => continue,
+                    (true, false) => m2,
+                    (false, true) if a != b => m1,
+                    (false, true) => continue, // a single grain of its species: no contact within it
+                    (false, false) => effective_mass(m1, m2)?,
+                };
+                let limit =
+                    self.collision_time(Species(a as u16), Species(b as u16), m_eff)? / self.min_steps_per_contact;
+                if limit < best.0 {
+                    let context = format!(
+                        "DEM contacts of species {a}-{b} (t_c / {} for m_eff = {m_eff})",
+                        self.min_steps_per_contact
+                    );
+                    best = (limit, context);
+                }
+            }
+        }
+        Ok(best)
+    }
+
+    /// The contact of one pair, split into its parts, updating its `history` (reset when the
+    /// pair is out of reach), for a step of length `dt` whose forces see velocities `lead`
+    /// before the evaluation instant ((1 − λ) Δt; see [`ContactTiming`]).
+    #[inline]
+    pub fn contact(&self, pair: &Pair, history: &mut ContactHistory, dt: f64, lead: f64) -> ContactForces {
+        let overlap = pair.i.radius + pair.j.radius - pair.dist;
+        let n = self.species_count as usize;
+        let within_step = self.timing == ContactTiming::WithinStep;
+        let reach = if within_step { self.lookahead } else { 0.0 };
+        let law = match &self.laws[pair.i.species.index() * n + pair.j.species.index()] {
+            Some(law) if overlap + reach > 0.0 && pair.dist > 0.0 => law,
+            _ => {
+                *history = ContactHistory::default();
+                return ContactForces { overlap, ..Default::default() };
+            }
+        };
+        let normal = pair.r / pair.dist;
+        let m_eff = if pair.j.mass == f64::INFINITY {
+            pair.i.mass
+        } else {
+            pair.i.mass * pair.j.mass / (pair.i.mass + pair.j.mass)
+        };
+        let (k_n, c_n) = (law.normal_stiffness, law.normal_damping_for(m_eff));
+        let c_t = law.tangential_damping_for(c_n);
+        let depth = overlap.max(0.0);
+        let (lever_i, lever_j) = (pair.i.radius - 0.5 * depth, pair.j.radius - 0.5 * depth);
+        let surface = pair.v - (lever_i * pair.i.angular_velocity + lever_j * pair.j.angular_velocity).cross(normal);
+        let approach = -surface.dot(normal);
+        let tangential_velocity = surface + approach * normal;
+        let clamp = |f: f64| if self.end == ContactEnd::ClampedForce { f.max(0.0) } else { f };
+        let (mean_overlap, fraction, rate) = if within_step {
+            let normal = NormalDynamics { k_n, c_n, m_eff, dt, lead };
+            let previous = history.previous_approach.map(|a| (a, history.previous_normal_force));
+            normal.resolve_within_step(overlap, approach, previous, clamp)
+        } else if overlap > 0.0 {
+            (overlap, 1.0, approach)
+        } else {
+            (0.0, 0.0, approach)
+        };
+        if fraction == 0.0 {
+            *history = ContactHistory { previous_approach: within_step.then_some(approach), ..Default::default() };
+            return ContactForces { overlap, ..Default::default() };
+        }
+        let normal_magnitude = clamp(k_n * mean_overlap + c_n * rate * fraction);
+        // Rotate ξ into the current tangent plane, keeping its length, then advance it over the
+        // part of the step in contact.
+        let old = history.displacement;
+        let projected = old - old.dot(normal) * normal;
+        let projected_length = projected.length();
+        let mut xi = if projected_length > 0.0 { projected * (old.length() / projected_length) } else { Vec3::ZERO };
+        xi += tangential_velocity * (fraction * dt);
+        let k_t = law.tangential_stiffness;
+        let damping = c_t * fraction * tangential_velocity;
+        let mut tangential_force = -k_t * xi - damping;
+        let limit = law.friction * normal_magnitude.abs();
+        let trial = tangential_force.length();
+        let sliding = trial > limit;
+        if sliding {
+            tangential_force *= if trial > 0.0 { limit / trial } else { 0.0 };
+            xi = -(tangential_force + damping) / k_t;
+        }
+        *history = ContactHistory {
+            displacement: xi,
+            previous_approach: Some(approach),
+            previous_normal_force: normal_magnitude,
+        };
+        let lever_cross = normal.cross(tangential_force);
+        ContactForces {
+            overlap,
+            normal,
+            normal_force: normal_magnitude * normal,
+            tangential_force,
+            sliding,
+            torque_i: -lever_i * lever_cross,
+            torque_j: -lever_j * lever_cross,
+            energy: 0.5 * k_n * depth * depth + 0.5 * k_t * xi.length_squared(),
+        }
+    }
+
+    /// Checks radii; returns the two lightest masses per species (walls: ∞).
+    fn check_grains(&self, particles: &Particles) -> Result<Vec<Option<[f64; 2]>>> {
+        let mut lightest: Vec<Option<[f64; 2]>> =
+            self.roles.iter().map(|r| (*r == Role::Wall).then_some([f64::INFINITY; 2])).collect();
+        for i in 0..particles.len() {
+            let s = particles.species()[i].index();
+            let Some(&Role::Grain { min_radius, max_radius, .. }) = self.roles.get(s) else { continue };
+            let radius = particles.radii()[i];
+            if !(radius >= min_radius && radius <= max_radius) {
+                return Err(CoreError::GrainRadius {
+                    id: particles.ids()[i],
+                    radius,
+                    min: min_radius,
+                    max: max_radius,
+                });
+            }
+            let m = particles.masses()[i];
+            let [first, second] = lightest[s].unwrap_or([f64::INFINITY; 2]);
+            lightest[s] = Some(if m < first { [m, first] } else { [first, second.min(m)] });
+        }
+        Ok(lightest)
+    }
+
+    fn check_overlaps(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
+        let grains: Vec<usize> = (0..particles.len())
+            .filter(|&i| matches!(self.roles.get(particles.species()[i].index()), Some(Role::Grain { .. })))
+            .collect();
+        let (x, r, s) = (particles.positions(), particles.radii(), particles.species());
+        for (k, &i) in grains.iter().enumerate() {
+            for &j in &grains[k + 1..] {
+                if self.law(s[i], s[j]).is_none() {
+                    continue;
+                }
+                let overlap = r[i] + r[j] - ctx.domain.minimum_image(x[i] - x[j]).length();
+                let limit = self.max_initial_overlap * 2.0 * r[i].min(r[j]);
+                if overlap > limit {
+                    let (a, b) = (particles.ids()[i], particles.ids()[j]);
+                    return Err(CoreError::InitialOverlap { a: a.min(b), b: a.max(b), overlap, limit });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl PairKernel for DemKernel {
+    type History = ContactHistory;
+
+    fn species_count(&self) -> u16 {
+        self.species_count
+    }
+
+    fn cutoff(&self, a: Species, b: Species) -> Option<f64> {
+        self.law(a, b)?;
+        let range = self.radius_limits(a.index()).1 + self.radius_limits(b.index()).1;
+        let reach = if self.timing == ContactTiming::WithinStep { self.lookahead } else { 0.0 };
+        (range > 0.0).then_some(range + reach)
+    }
+
+    fn begin_step(&mut self, ctx: &StepContext<'_>) {
+        self.dt = ctx.dt;
+        self.lead = (1.0 - ctx.lambda) * ctx.dt;
+    }
+
+    /// Checks grain radii against their species' range, the time step against t_c / (min steps
+    /// per contact) of the lightest contact present, and initial overlaps (O(N²) over grains).
+    fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
+        let lightest = self.check_grains(particles)?;
+        let (limit, context) = self.time_step_limit(&lightest)?;
+        if ctx.dt > limit {
+            return Err(CoreError::TimeStepTooLarge { dt: ctx.dt, limit, context });
+        }
+        self.check_overlaps(particles, ctx)
+    }
+
+    #[inline]
+    fn evaluate(&self, pair: &Pair, history: &mut ContactHistory) -> PairResult {
+        let c = self.contact(pair, history, self.dt, self.lead);
+        let force = c.normal_force + c.tangential_force;
+        PairResult { force, torque_i: c.torque_i, torque_j: c.torque_j, energy: c.energy, virial: pair.r.dot(force) }
+    }
+}
+
+/// The normal motion of one contact over a step, for [`ContactTiming::WithinStep`].
+struct NormalDynamics {
+    k_n: f64,
+    c_n: f64,
+    m_eff: f64,
+    dt: f64,
+    /// (1 − λ) Δt: from the velocities handed in to the evaluation instant.
+    lead: f64,
+}
+
+impl NormalDynamics {
+    /// Resolves the normal contact over the step's force interval [−Δt/2, Δt/2] around the
+    /// evaluation instant, over which the overlap is extrapolated linearly. Returns the mean
+    /// overlap over the interval (counting only the part in contact), the fraction of the
+    /// interval in contact, and the approach rate at the instant.
+    ///
+    /// The rate is estimated as the rate handed in plus the lead times the acceleration the
+    /// pair will have: its acceleration at the previous step, from the change of the rate since
+    /// then (`previous` = last rate and normal force; all forces, gravity and neighbours
+    /// included), corrected for the change of this contact's own force. A resting contact thus
+    /// feels exactly k_n δ, and an isolated collision is integrated as if the dashpot saw the
+    /// end-of-step velocity. Solved exactly when the whole interval is in contact, else by a few
+    /// fixed-point passes.
+    #[inline]
+    fn resolve_within_step(
+        &self,
+        overlap: f64,
+        approach: f64,
+        previous: Option<(f64, f64)>,
+        clamp: impl Fn(f64) -> f64,
+    ) -> (f64, f64, f64) {
+        let Self { k_n, c_n, m_eff, dt, lead } = *self;
+        let h = 0.5 * dt;
+        let (acceleration, previous_force) = match previous {
+            Some((rate, force)) if dt > 0.0 => ((approach - rate) / dt, force),
+            _ => (0.0, 0.0),
+        };
+        // rate = base − (h / m_eff) F(rate), with F the mean normal force over the interval.
+        let base = approach + lead * acceleration + h * previous_force / m_eff;
+        let relax = h / m_eff;
+        let window = |rate: f64| {
+            let (lo, hi) = (overlap - rate.abs() * h, overlap + rate.abs() * h);
+            if hi <= 0.0 {
+                (0.0, 0.0)
+            } else if lo >= 0.0 {
+                (overlap, 1.0)
+            } else {
+                let fraction = hi / (hi - lo);
+                (0.5 * hi * fraction, fraction)
+            }
+        };
+        let mut rate = (base - relax * k_n * overlap) / (1.0 + relax * c_n);
+        let (mut mean, mut fraction) = window(rate);
+        if fraction == 1.0 {
+            let force = k_n * overlap + c_n * rate;
+            if clamp(force) != force {
+                rate = base - relax * clamp(force);
+            }
+            return (overlap, 1.0, rate);
+        }
+        for _ in 0..4 {
+            rate = base - relax * clamp(k_n * mean + c_n * rate * fraction);
+            (mean, fraction) = window(rate);
+        }
+        (mean, fraction, rate)
+    }
+}
