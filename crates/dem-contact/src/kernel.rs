@@ -355,7 +355,9 @@ impl DemKernel {
         let (k_n, c_n) = (law.normal_stiffness, law.normal_damping_for(m_eff));
         let c_t = law.tangential_damping_for(c_n);
         let depth = overlap.max(0.0);
-        let (lever_i, lever_j) = (pair.i.radius - 0.5 * depth, pair.j.radius - 0.5 * depth);
+        // Both levers end at one point (l_i + l_j = |r|, also before the spheres touch within
+        // the step), which keeps angular momentum exact.
+        let (lever_i, lever_j) = (pair.i.radius - 0.5 * overlap, pair.j.radius - 0.5 * overlap);
         let surface = pair.v - (lever_i * pair.i.angular_velocity + lever_j * pair.j.angular_velocity).cross(normal);
         let approach = -surface.dot(normal);
         let tangential_velocity = surface + approach * normal;

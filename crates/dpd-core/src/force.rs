@@ -79,11 +79,29 @@ impl<'a> Channels<'a> {
     }
 }
 
+/// Access to a force field as [`std::any::Any`], so a composed field can be found again by its
+/// type ([`ForceSum::find`]); implemented for every `'static` type.
+pub trait AsAny {
+    /// `self` as `Any`.
+    fn as_any(&self) -> &dyn std::any::Any;
+    /// `self` as mutable `Any`.
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
+}
+
+impl<T: std::any::Any> AsAny for T {
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+}
+
 /// Anything that adds forces (and energy and virial) to the particles.
 ///
 /// Pair laws are best written as a [`crate::PairKernel`] and wrapped in a [`crate::PairField`];
 /// field-level forces (gravity, walls, body forces) implement this trait directly.
-pub trait ForceField: Send {
+pub trait ForceField: Send + AsAny + 'static {
     /// A short name for messages and reports.
     fn name(&self) -> &str;
 
@@ -139,6 +157,28 @@ impl ForceSum {
     /// The fields, in evaluation order.
     pub fn fields(&self) -> &[Box<dyn ForceField>] {
         &self.fields
+    }
+
+    /// The first field of type `T` (searching nested sums too), e.g. to read or restore a
+    /// `PairField`'s contact history.
+    pub fn find<T: ForceField>(&self) -> Option<&T> {
+        self.fields.iter().find_map(|f| {
+            let any = f.as_ref().as_any();
+            any.downcast_ref::<T>().or_else(|| any.downcast_ref::<ForceSum>().and_then(|s| s.find::<T>()))
+        })
+    }
+
+    /// The first field of type `T`, mutably (searching nested sums too).
+    pub fn find_mut<T: ForceField>(&mut self) -> Option<&mut T> {
+        for f in &mut self.fields {
+            if f.as_ref().as_any().is::<T>() {
+                return f.as_mut().as_any_mut().downcast_mut::<T>();
+            }
+            if let Some(found) = f.as_mut().as_any_mut().downcast_mut::<ForceSum>().and_then(|s| s.find_mut::<T>()) {
+                return Some(found);
+            }
+        }
+        None
     }
 }
 

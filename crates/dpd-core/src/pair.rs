@@ -112,7 +112,7 @@ impl PairResult {
 ///     }
 /// }
 /// ```
-pub trait PairKernel: Send + Sync {
+pub trait PairKernel: Send + Sync + 'static {
     /// Per-contact state kept between steps, keyed by the pair's stable ids (see
     /// [`crate::history`]); `()` for stateless laws. `Default` means "no contact". A kernel with
     /// state sees every pair with the lower stable id as i.

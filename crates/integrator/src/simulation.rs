@@ -30,9 +30,17 @@ pub struct SimulationBuilder {
     skin: f64,
     neighbor: Option<Box<dyn Neighbor>>,
     forces: ForceSum,
+    start_step: u64,
 }
 
 impl SimulationBuilder {
+    /// The step number the run starts at (default 0): a restart continues its step count, and
+    /// with it the pair noise and the committed contact history.
+    pub fn start_step(mut self, step: u64) -> Self {
+        self.start_step = step;
+        self
+    }
+
     /// The time step Δt (> 0), required.
     pub fn time_step(mut self, dt: f64) -> Self {
         self.dt = Some(dt);
@@ -108,7 +116,7 @@ impl SimulationBuilder {
             forces,
             channel_ids,
             scheme,
-            step: 0,
+            step: self.start_step,
             seed,
             predicted: Vec::new(),
             predicted_spin: Vec::new(),
@@ -160,6 +168,7 @@ impl Simulation {
             skin: 0.5,
             neighbor: None,
             forces: ForceSum::new(),
+            start_step: 0,
         }
     }
 
@@ -284,12 +293,12 @@ impl Simulation {
         &self.domain
     }
 
-    /// Steps taken.
+    /// The current step number (steps taken plus the start step).
     pub fn step(&self) -> u64 {
         self.step
     }
 
-    /// Simulated time, step x Δt.
+    /// Simulated time, step × Δt.
     pub fn time(&self) -> f64 {
         self.step as f64 * self.scheme.dt()
     }
@@ -309,9 +318,22 @@ impl Simulation {
         self.neighbor.as_ref()
     }
 
-    /// The force fields, in evaluation order (to read a field's state, e.g. contact history).
+    /// The force fields, in evaluation order.
     pub fn forces(&self) -> &ForceSum {
         &self.forces
+    }
+
+    /// The first force field of type `T`, e.g. a `PairField` whose contact history a checkpoint
+    /// saves.
+    pub fn field<T: ForceField>(&self) -> Option<&T> {
+        self.forces.find::<T>()
+    }
+
+    /// The first force field of type `T`, mutably (forces are recomputed before the next step),
+    /// e.g. to restore contact history at a restart.
+    pub fn field_mut<T: ForceField>(&mut self) -> Option<&mut T> {
+        self.forces_current = false;
+        self.forces.find_mut::<T>()
     }
 
     /// Potential energy of the last force evaluation.

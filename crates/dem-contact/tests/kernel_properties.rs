@@ -1,0 +1,187 @@
+//! Property tests of the DEM contact law over random pairs, velocities, spins, radii, masses,
+//! histories and parameters: Newton's third law with the history's orientation, angular
+//! momentum, the Coulomb limit, rotation invariance, and no force without contact.
+
+use dem_contact::{ContactHistory, ContactLaw, ContactTiming, DemKernel};
+use dpd_core::{Domain, Pair, PairKernel, PairResult, Site, Species, StepContext, Vec3};
+use glam::DQuat;
+use proptest::prelude::*;
+
+fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
+    (-range..range, -range..range, -range..range).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+}
+
+fn unit() -> impl Strategy<Value = Vec3> {
+    vec3(1.0).prop_filter("non-degenerate", |v| v.length() > 0.1).prop_map(|v| v.normalize())
+}
+
+#[derive(Debug, Clone)]
+struct Case {
+    kernel: DemKernel,
+    dt: f64,
+    pair: Pair,
+    history: ContactHistory,
+}
+
+fn kernel(k_n: f64, e: f64, mu: f64, timing: ContactTiming, dt: f64) -> DemKernel {
+    let mut kernel = DemKernel::new(2)
+        .unwrap()
+        .with_grains(Species(0), 1.0, 2.0, 4.5)
+        .unwrap()
+        .with_grains(Species(1), 1.0, 2.0, 4.5)
+        .unwrap()
+        .with_law_for_all(ContactLaw::new(k_n, e, mu).unwrap())
+        .unwrap()
+        .with_timing(timing);
+    let domain = Domain::periodic_cube(100.0).unwrap();
+    kernel.begin_step(&StepContext::new(1, dt, 0, &domain));
+    kernel
+}
+
+/// Random contacts: overlaps from slightly apart to 5 % of the smaller radius, any orientation,
+/// time steps long enough that contacts also begin within the step before the spheres touch.
+fn case(timing: ContactTiming) -> impl Strategy<Value = Case> {
+    let law = (1.0e3..1.0e6f64, 0.05..1.0f64, 0.0..1.5f64, 1.0e-4..2.0e-2f64);
+    let bodies = (2.0..4.5f64, 2.0..4.5f64, 1.0..1000.0f64, 1.0..1000.0f64, 0u16..2, 0u16..2);
+    let motion = (unit(), -0.01..0.05f64, vec3(2.0), vec3(2.0), vec3(2.0));
+    let memory = (vec3(0.01), proptest::option::of(-2.0..2.0f64), 0.0..1.0e3f64);
+    (law, bodies, motion, memory).prop_map(
+        move |((k_n, e, mu, dt), (ri, rj, mi, mj, si, sj), (n, depth, v, wi, wj), (xi, previous, force))| {
+            let overlap = depth * ri.min(rj);
+            let dist = ri + rj - overlap;
+            let site = |index, id, species, mass, radius, angular_velocity| Site {
+                index,
+                id,
+                species: Species(species),
+                mass,
+                radius,
+                angular_velocity,
+            };
+            Case {
+                kernel: kernel(k_n, e, mu, timing, dt),
+                dt,
+                pair: Pair { r: dist * n, dist, v, i: site(0, 3, si, mi, ri, wi), j: site(1, 8, sj, mj, rj, wj) },
+                history: ContactHistory { displacement: xi, previous_approach: previous, previous_normal_force: force },
+            }
+        },
+    )
+}
+
+fn timing() -> impl Strategy<Value = ContactTiming> {
+    prop_oneof![Just(ContactTiming::WithinStep), Just(ContactTiming::StepPoints)]
+}
+
+fn close(a: Vec3, b: Vec3, scale: f64) -> bool {
+    (a - b).length() <= 1e-12 * scale.max(1e-300) + 1e-300
+}
+
+fn scale(res: &PairResult) -> f64 {
+    res.force.length() + res.torque_i.length() + res.torque_j.length() + 1.0
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    /// Seen from j (i and j swapped, ξ reversed: it is stored from the lower id), the force is
+    /// the opposite, the torques are exchanged and the new history is the reversed one.
+    #[test]
+    fn third_law_with_the_history_reversed(c in timing().prop_flat_map(case)) {
+        let mut h_ij = c.history;
+        let mut h_ji = ContactHistory { displacement: -c.history.displacement, ..c.history };
+        let ij = c.kernel.evaluate(&c.pair, &mut h_ij);
+        let ji = c.kernel.evaluate(&c.pair.swapped(), &mut h_ji);
+        let s = scale(&ij);
+        prop_assert!(close(ji.force, -ij.force, s), "{:?} vs {:?}", ij, ji);
+        prop_assert!(close(ji.torque_i, ij.torque_j, s) && close(ji.torque_j, ij.torque_i, s));
+        prop_assert!(close(h_ji.displacement, -h_ij.displacement, h_ij.displacement.length() + 1e-9));
+        prop_assert_eq!(ij.energy, ji.energy);
+    }
+
+    /// Σ r × F + T_i + T_j = 0: the lever arms meet at one contact point.
+    #[test]
+    fn angular_momentum_is_conserved(c in timing().prop_flat_map(case), origin in vec3(50.0)) {
+        let mut h = c.history;
+        let res = c.kernel.evaluate(&c.pair, &mut h);
+        let (xi, xj) = (origin, origin - c.pair.r);
+        let rate = xi.cross(res.force) + xj.cross(-res.force) + res.torque_i + res.torque_j;
+        prop_assert!(rate.length() <= 1e-10 * (1.0 + res.force.length() * (origin.length() + c.pair.dist)), "{rate}");
+    }
+
+    /// |F_t| ≤ μ |F_n| always, and the tangential force is tangential.
+    #[test]
+    fn coulomb_limit_holds(c in timing().prop_flat_map(case)) {
+        let mut h = c.history;
+        let parts = c.kernel.contact(&c.pair, &mut h, c.dt, 0.5 * c.dt);
+        let mu = c.kernel.law(c.pair.i.species, c.pair.j.species).unwrap().friction();
+        let (f_t, f_n) = (parts.tangential_force.length(), parts.normal_force.length());
+        prop_assert!(f_t <= mu * f_n * (1.0 + 1e-12) + 1e-12, "F_t {f_t} > mu F_n {}", mu * f_n);
+        prop_assert!(parts.tangential_force.dot(parts.normal).abs() <= 1e-9 * (1.0 + f_t));
+        prop_assert!(h.displacement.dot(parts.normal).abs() <= 1e-9 * (1.0 + h.displacement.length()));
+    }
+
+    /// Rotating the whole pair (positions, velocities, spins, history) rotates the result.
+    /// (Translation invariance is structural: the kernel only sees r = x_i − x_j.)
+    #[test]
+    fn invariant_under_rotation(c in timing().prop_flat_map(case), axis in unit(), angle in 0.0..6.3f64) {
+        let q = DQuat::from_axis_angle(axis, angle);
+        let mut h = c.history;
+        let res = c.kernel.evaluate(&c.pair, &mut h);
+        let mut p = c.pair;
+        p.r = q * p.r;
+        p.v = q * p.v;
+        p.i.angular_velocity = q * p.i.angular_velocity;
+        p.j.angular_velocity = q * p.j.angular_velocity;
+        let mut h_rot = ContactHistory { displacement: q * c.history.displacement, ..c.history };
+        let rot = c.kernel.evaluate(&p, &mut h_rot);
+        let s = 1e3 * scale(&res);
+        prop_assert!(close(rot.force, q * res.force, s), "{} vs {}", rot.force, q * res.force);
+        prop_assert!(close(rot.torque_i, q * res.torque_i, s) && close(rot.torque_j, q * res.torque_j, s));
+        prop_assert!(close(h_rot.displacement, q * h.displacement, 1e3 * (h.displacement.length() + 1e-9)));
+        prop_assert!((rot.energy - res.energy).abs() <= 1e-9 * (1.0 + res.energy));
+    }
+
+    /// Pairs that do not touch feel nothing and keep no spring: at the step points any δ ≤ 0;
+    /// within the step, any δ ≤ 0 at rest, and any pair farther apart than the lookahead.
+    #[test]
+    fn no_force_without_contact(c in case(ContactTiming::StepPoints), gap in 0.0..1.0f64, at_rest in any::<bool>()) {
+        let apart = |pair: &Pair, extra: f64| {
+            let dist = pair.i.radius + pair.j.radius + extra;
+            Pair { r: pair.r / pair.dist * dist, dist, ..*pair }
+        };
+        let mut h = c.history;
+        prop_assert_eq!(c.kernel.evaluate(&apart(&c.pair, gap), &mut h), PairResult::default());
+        prop_assert_eq!(h.displacement, Vec3::ZERO);
+        let within = c.kernel.clone().with_timing(ContactTiming::WithinStep);
+        let mut far = apart(&c.pair, 0.05 + gap);
+        let mut h = c.history;
+        prop_assert_eq!(within.evaluate(&far, &mut h), PairResult::default());
+        prop_assert_eq!(h, ContactHistory::default());
+        if at_rest {
+            far = apart(&c.pair, 0.05 * gap);
+            far.v = Vec3::ZERO;
+            far.i.angular_velocity = Vec3::ZERO;
+            far.j.angular_velocity = Vec3::ZERO;
+            let mut h = ContactHistory { previous_approach: Some(0.0), ..Default::default() };
+            prop_assert_eq!(within.evaluate(&far, &mut h).force, Vec3::ZERO);
+        }
+    }
+}
+
+#[test]
+fn resting_contact_feels_exactly_the_spring_force() {
+    // A contact that did not move since the last step (approach rate 0 then and now) carries
+    // k_n δ, not a spring weakened by the end-of-step velocity estimate.
+    let k = kernel(1.0e5, 0.3, 0.5, ContactTiming::WithinStep, 1.0e-3);
+    let site = |id, radius| Site {
+        index: id as usize,
+        id,
+        species: Species(0),
+        mass: 50.0,
+        radius,
+        angular_velocity: Vec3::ZERO,
+    };
+    let pair = Pair { r: Vec3::new(0.0, 0.0, 4.99), dist: 4.99, v: Vec3::ZERO, i: site(0, 2.5), j: site(1, 2.5) };
+    let mut h = ContactHistory { previous_approach: Some(0.0), previous_normal_force: 1.0e3, ..Default::default() };
+    let res = k.evaluate(&pair, &mut h);
+    assert!((res.force.z - 1.0e5 * 0.01).abs() < 1e-9, "{}", res.force.z);
+}
