@@ -95,3 +95,103 @@ fn a_blown_up_run_names_step_and_particle() {
     assert!(matches!(e, SimError::BlowUp { step: 1..=50, .. }), "{e}");
     assert!(e.to_string().contains("particle id"));
 }
+
+mod dem {
+    use super::out_of_range;
+    use dpdem::core::{Boundary, Plane, PlaneWalls};
+    use dpdem::dem::{ContactLaw, DemKernel};
+    use dpdem::prelude::*;
+
+    fn kernel() -> DemKernel {
+        DemKernel::new(2)
+            .unwrap()
+            .with_grains(Species(0), 1.0, 2.0, 4.5)
+            .unwrap()
+            .with_wall(Species(1))
+            .unwrap()
+            .with_law_for_all(ContactLaw::new(1.0e5, 0.5, 0.3).unwrap())
+            .unwrap()
+    }
+
+    /// Two grains of radius 2 at distance `dist`, in a closed box.
+    fn two_grains(dist: f64, radius: f64) -> (Particles, Domain) {
+        let mut p = Particles::new(1).unwrap();
+        let m = dpdem::dem::spring_dashpot::sphere_mass(2.0, 1.0).unwrap();
+        p.push(ParticleInit::new(Species(0), Vec3::splat(20.0)).radius(radius).mass(m)).unwrap();
+        p.push(ParticleInit::new(Species(0), Vec3::new(20.0 + dist, 20.0, 20.0)).radius(2.0).mass(m)).unwrap();
+        (p, Domain::new(Vec3::ZERO, Vec3::splat(40.0), [Boundary::Closed; 3]).unwrap())
+    }
+
+    fn build(p: Particles, domain: Domain, dt: f64, kernel: DemKernel) -> Result<Simulation, SimError> {
+        Simulation::builder(p, domain).time_step(dt).seed(1).force(PairField::new(kernel).unwrap()).build()
+    }
+
+    #[test]
+    fn contact_law_parameters_out_of_range() {
+        for e in [0.0, -0.2, 1.01, f64::NAN] {
+            assert_eq!(out_of_range(&ContactLaw::new(1.0e5, e, 0.3).unwrap_err()), "restitution e_n");
+        }
+        assert_eq!(out_of_range(&ContactLaw::new(1.0e5, 0.5, -0.1).unwrap_err()), "friction coefficient mu");
+        for k in [0.0, -1.0, f64::INFINITY] {
+            assert_eq!(out_of_range(&ContactLaw::new(k, 0.5, 0.3).unwrap_err()), "normal stiffness k_n");
+        }
+        let law = ContactLaw::new(1.0e5, 0.5, 0.3).unwrap();
+        assert_eq!(out_of_range(&law.with_tangential_stiffness(0.0).unwrap_err()), "tangential stiffness k_t");
+        assert_eq!(out_of_range(&law.with_tangential_damping(-1.0).unwrap_err()), "tangential damping C_t");
+    }
+
+    #[test]
+    fn grain_radii_must_be_positive_and_in_range() {
+        let k = DemKernel::new(1).unwrap();
+        assert_eq!(out_of_range(&k.clone().with_grains(Species(0), 1.0, 0.0, 2.0).unwrap_err()), "grain min_radius");
+        assert_eq!(out_of_range(&k.clone().with_grains(Species(0), 1.0, 2.0, 1.0).unwrap_err()), "grain max_radius");
+        assert_eq!(out_of_range(&k.with_grains(Species(0), -1.0, 2.0, 3.0).unwrap_err()), "grain density");
+        for radius in [0.0, 1.0, 5.0] {
+            let (p, domain) = two_grains(6.0, radius);
+            let e = build(p, domain, 1e-4, kernel()).err().unwrap();
+            assert!(matches!(e, SimError::Core(CoreError::GrainRadius { id: 0, .. })), "{e}");
+            assert!(e.to_string().contains("[2, 4.5]"), "{e}");
+        }
+    }
+
+    #[test]
+    fn time_step_above_tc_over_50() {
+        let limit = kernel().stable_time_step().unwrap();
+        let (p, domain) = two_grains(6.0, 2.0);
+        let e = build(p.clone(), domain.clone(), 1.01 * limit, kernel()).err().unwrap();
+        match &e {
+            SimError::Core(CoreError::TimeStepTooLarge { dt, limit: l, context }) => {
+                assert!(*dt > *l && (l / limit - 1.0).abs() < 1e-12);
+                assert!(context.contains("t_c / 50"), "{context}");
+            }
+            other => panic!("expected TimeStepTooLarge, got {other}"),
+        }
+        assert!(build(p.clone(), domain.clone(), limit, kernel()).is_ok());
+        // The limit is the user's to relax, explicitly.
+        let relaxed = kernel().with_min_steps_per_contact(20.0).unwrap();
+        assert!(build(p, domain, 2.0 * limit, relaxed).is_ok());
+        assert_eq!(out_of_range(&kernel().with_min_steps_per_contact(0.5).unwrap_err()), "min_steps_per_contact");
+    }
+
+    #[test]
+    fn initial_overlap_above_the_allowed_fraction() {
+        // Radii 2 and 2: 1 % of the smaller diameter is 0.04.
+        let (p, domain) = two_grains(3.95, 2.0);
+        let e = build(p, domain, 1e-4, kernel()).err().unwrap();
+        assert!(matches!(e, SimError::Core(CoreError::InitialOverlap { a: 0, b: 1, .. })), "{e}");
+        let (p, domain) = two_grains(3.97, 2.0);
+        assert!(build(p.clone(), domain.clone(), 1e-4, kernel()).is_ok());
+        let strict = kernel().with_max_initial_overlap(0.001).unwrap();
+        assert!(build(p, domain, 1e-4, strict).is_err());
+    }
+
+    #[test]
+    fn grain_behind_a_wall() {
+        let (p, domain) = two_grains(6.0, 2.0);
+        let walls = PlaneWalls::new(kernel(), Species(1), vec![Plane::floor(25.0).unwrap()]).unwrap();
+        let e = Simulation::builder(p, domain).time_step(1e-4).seed(1).force(walls).build().err().unwrap();
+        assert!(matches!(e, SimError::Core(CoreError::BehindWall { wall: 0, .. })), "{e}");
+        assert_eq!(out_of_range(&Plane::new(Vec3::ZERO, Vec3::ZERO).unwrap_err()), "wall normal");
+        assert!(PlaneWalls::new(kernel(), Species(5), vec![]).is_err());
+    }
+}

@@ -1,6 +1,7 @@
 //! Small, exactly solvable experiments that validate the force laws inside full simulations.
-//! The examples (`collision`, `rolling`) print them as JSON; the tests assert them.
+//! The examples (`collision`, `rolling`, `poured_bed`) print them as JSON; the tests assert them.
 
+pub mod bed;
 pub mod collision;
 pub mod rolling;
 

@@ -470,6 +470,10 @@ impl PairKernel for DemKernel {
         (range > 0.0).then_some(range + reach)
     }
 
+    fn contact_margin(&self) -> Option<f64> {
+        Some(if self.timing == ContactTiming::WithinStep { self.lookahead } else { 0.0 })
+    }
+
     fn begin_step(&mut self, ctx: &StepContext<'_>) {
         self.dt = ctx.dt;
         self.lead = (1.0 - ctx.lambda) * ctx.dt;

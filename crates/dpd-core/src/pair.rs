@@ -127,6 +127,14 @@ pub trait PairKernel: Send + Sync + 'static {
     /// Called once per force evaluation before any pair (per-step keys, 1/√dt, ...).
     fn begin_step(&mut self, _ctx: &StepContext<'_>) {}
 
+    /// Some(margin) if the law acts only between particles closer than R_i + R_j + margin
+    /// (contact laws between grains of many sizes): the adapter then skips farther pairs
+    /// without calling [`PairKernel::evaluate`] (their history is reset). `None` (the default):
+    /// only the species cutoff applies.
+    fn contact_margin(&self) -> Option<f64> {
+        None
+    }
+
     /// Checks the kernel against the particles and the run before it starts (radii in range,
     /// time step stable, ...).
     fn check(&self, _particles: &Particles, _ctx: &StepContext<'_>) -> Result<()> {
@@ -334,6 +342,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
         let sums = DisjointWrites::new(&mut self.block_sums);
         let current = DisjointWrites::new(current);
         let stateful = std::mem::size_of::<K::History>() > 0;
+        let margin = kernel.contact_margin();
         let run_block = |block: usize| {
             let (mut energy, mut virial) = (0.0, 0.0);
             for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
@@ -350,10 +359,13 @@ impl<K: PairKernel> ForceField for PairField<K> {
                     let j = partners[slot] as usize;
                     let r = domain.minimum_image(xi - p.positions[j]);
                     let r2 = r.length_squared();
-                    let c2 = match uniform {
+                    let mut c2 = match uniform {
                         Some(c2) => c2,
                         None => row_cut[p.species[j].index()],
                     };
+                    if let Some(margin) = margin {
+                        c2 = c2.min((site_i.radius + p.radii[j] + margin).powi(2));
+                    }
                     if r2 < c2 {
                         let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
                         let mut state = if stateful { committed[slot] } else { K::History::default() };
