@@ -26,7 +26,7 @@ struct Args {
     #[arg(long, default_value_t = 0.5)]
     gravity: f64,
     /// Normal stiffness k_n (the time step is t_c/50 of the lightest pair).
-    #[arg(long, default_value_t = 2.0e5)]
+    #[arg(long, default_value_t = 2.0e6)]
     stiffness: f64,
     /// Friction coefficient μ.
     #[arg(long, default_value_t = 0.5)]

@@ -15,7 +15,8 @@ fn poured_bed_settles_on_the_floor() {
     // No sphere passed (or sank deep into) the floor; a settled bed carries only small overlaps.
     assert!(o.lowest_centre > 0.9, "{o:?}");
     assert!(o.final_overlap < 0.01, "{o:?}");
-    assert!(o.peak_wall_overlap < 0.05, "{o:?}");
+    // Stiff enough that no contact, not even an impact during the pour, overlaps by 1 %.
+    assert!(o.peak_overlap < 0.01 && o.peak_wall_overlap < 0.01, "{o:?}");
     // A packed bed: every grain touches others on average more than twice (coordination > 4).
     assert!(2.0 * o.contacts as f64 / o.grains as f64 > 4.0, "{o:?}");
     // Its height fits a random packing of the grains' volume (fraction 0.5-0.65) in the column.

@@ -91,6 +91,9 @@ fn restored_history_continues_the_run() {
     first.run(STEPS).unwrap();
     let (step, contacts) = first.field::<DemField>().unwrap().history();
     assert_eq!(step, Some(STEPS));
+    // Through a checkpoint file's text and back.
+    let saved = serde_json::to_string(&contacts).unwrap();
+    let contacts: Vec<dpdem::core::HistoryEntry<dpdem::dem::ContactHistory>> = serde_json::from_str(&saved).unwrap();
     let resume = |restore: bool| {
         let mut sim = perched(VerletList::new(0.5).unwrap(), STEPS, Some(first.particles().clone()));
         if restore {

@@ -50,7 +50,8 @@ pub struct BedSetup {
 
 impl Default for BedSetup {
     /// 500 grains, half Al, D = 4-9, in a 60 × 60 column from a 0.3 packing, g = 0.5,
-    /// k_n = 2·10⁵, e_n = 0.5, μ = 0.5, settled below 10⁻⁶ of the peak kinetic energy.
+    /// k_n = 2·10⁶ (overlaps stay below 1 % of the smaller diameter even on impact), e_n = 0.5,
+    /// μ = 0.5, settled below 10⁻⁶ of the peak kinetic energy.
     fn default() -> Self {
         Self {
             grains: 500,
@@ -60,7 +61,7 @@ impl Default for BedSetup {
             width: 60.0,
             initial_fraction: 0.3,
             gravity: 0.5,
-            law: (2.0e5, 0.5, 0.5),
+            law: (2.0e6, 0.5, 0.5),
             settled_below: 1e-6,
             max_steps: 2_000_000,
             seed: 7,
@@ -172,9 +173,9 @@ fn overlaps(particles: &Particles, domain: &Domain) -> (f64, usize) {
     (worst, contacts)
 }
 
-/// Pours the bed and follows it until it settles; `progress` is called every 1000 steps with
-/// the step and the kinetic energy over its peak.
-pub fn pour(setup: &BedSetup, mut progress: impl FnMut(u64, f64)) -> Result<BedOutcome, ExperimentError> {
+/// The pour as a simulation, ready to run (grains at rest in the loose packing), the DEM
+/// kernel it uses, and the column height of the initial packing.
+pub fn simulation(setup: &BedSetup) -> Result<(Simulation, DemKernel, f64), ExperimentError> {
     let (particles, height) = initial_packing(setup)?;
     let (k_n, e_n, mu) = setup.law;
     let (r_min, r_max) = (0.5 * setup.diameters.0, 0.5 * setup.diameters.1);
@@ -190,13 +191,21 @@ pub fn pour(setup: &BedSetup, mut progress: impl FnMut(u64, f64)) -> Result<BedO
         [Boundary::Periodic, Boundary::Periodic, Boundary::Closed],
     )?;
     let grains = SpeciesSet::of(&[ALUMINIUM, HDPE]);
-    let mut sim = Simulation::builder(particles, domain)
+    let sim = Simulation::builder(particles, domain)
         .time_step(dt)
         .seed(setup.seed)
         .force(PairField::new(kernel.clone())?)
-        .force(PlaneWalls::new(kernel, WALL, vec![Plane::floor(0.0)?])?)
+        .force(PlaneWalls::new(kernel.clone(), WALL, vec![Plane::floor(0.0)?])?)
         .force(Gravity::new(-setup.gravity * Vec3::Z, grains)?)
         .build()?;
+    Ok((sim, kernel, height))
+}
+
+/// Pours the bed and follows it until it settles; `progress` is called every 1000 steps with
+/// the step and the kinetic energy over its peak.
+pub fn pour(setup: &BedSetup, mut progress: impl FnMut(u64, f64)) -> Result<BedOutcome, ExperimentError> {
+    let (mut sim, _, height) = simulation(setup)?;
+    let dt = sim.scheme().dt();
     let kinetic = |sim: &Simulation| sim.particles().kinetic_energy() + sim.particles().rotational_energy();
     let (mut peak, mut peak_overlap, mut peak_wall, mut lowest) = (0.0f64, 0.0f64, 0.0f64, f64::INFINITY);
     let fall_time = (2.0 * height / setup.gravity).sqrt();

@@ -38,8 +38,9 @@ pub enum ContactTiming {
     StepPoints,
 }
 
-/// The state one contact keeps between steps. Default = no contact.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// The state one contact keeps between steps. Default = no contact. Serialisable (serde) for
+/// checkpoints.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ContactHistory {
     /// The tangential spring ξ (length): the accumulated tangential displacement of the lower-id
     /// particle's contact point relative to the higher-id one's (or the wall's), kept in the

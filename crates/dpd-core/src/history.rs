@@ -13,8 +13,9 @@
 
 use crate::neighbor::PairList;
 
-/// One stored contact: the stable ids (`low` < `high`) and the state.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One stored contact: the stable ids (`low` < `high`) and the state. Serialisable (serde) for
+/// checkpoints.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HistoryEntry<H> {
     /// The lower stable id.
     pub low: u32,
