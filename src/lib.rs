@@ -9,8 +9,11 @@
 //! * [`core`] (crate `dpd-core`): particles, box, neighbour channels, the [`ForceField`] and
 //!   [`PairKernel`] traits and the DPD fluid;
 //! * [`integrator`]: the modified velocity-Verlet scheme, the [`Simulation`] driver, observables;
-//! * [`dem`], [`coupling`], [`sedimentation`]: the grains, the solid-liquid forces and the FGM
-//!   workflow (in progress).
+//! * [`dem`] (crate `dem-contact`): the grains' spring-dashpot contacts with tangential history,
+//!   Coulomb friction and torques;
+//! * [`coupling`], [`sedimentation`]: the solid-liquid forces and the FGM workflow (in progress);
+//! * [`validation`]: exactly solvable experiments (collisions, rolling, a poured bed) that the
+//!   examples print and the tests assert.
 //!
 //! ```
 //! use dpdem::prelude::*;
@@ -41,10 +44,11 @@ pub use integrator::Simulation;
 
 /// The names most programs need.
 pub mod prelude {
+    pub use dem_contact::{ContactLaw, DemKernel};
     pub use dpd_core::dpd::{DpdKernel, DpdPair};
     pub use dpd_core::{
-        init, Boundary, ChannelSpec, CoreError, Domain, ForceField, ForceSum, Neighbor, Pair, PairField, PairKernel,
-        PairResult, ParticleInit, Particles, Species, SpeciesSet, Vec3, VerletList,
+        init, Boundary, ChannelSpec, CoreError, Domain, ForceField, ForceSum, Gravity, Neighbor, Pair, PairField,
+        PairKernel, PairResult, ParticleInit, Particles, Plane, PlaneWalls, Species, SpeciesSet, Vec3, VerletList,
     };
     pub use integrator::{observables, SimError, Simulation};
 }
