@@ -499,6 +499,21 @@ impl PairKernel for DemKernel {
     }
 }
 
+/// The mean overlap over [−h, h] (counting only the part in contact) and the fraction of the
+/// interval in contact, for an overlap `overlap` at the centre changing at `rate`.
+#[inline]
+fn window_of(overlap: f64, rate: f64, h: f64) -> (f64, f64) {
+    let (lo, hi) = (overlap - rate.abs() * h, overlap + rate.abs() * h);
+    if hi <= 0.0 {
+        (0.0, 0.0)
+    } else if lo >= 0.0 {
+        (overlap, 1.0)
+    } else {
+        let fraction = hi / (hi - lo);
+        (0.5 * hi * fraction, fraction)
+    }
+}
+
 /// The normal motion of one contact over a step, for [`ContactTiming::WithinStep`].
 struct NormalDynamics {
     k_n: f64,
@@ -536,21 +551,18 @@ impl NormalDynamics {
             Some((rate, force)) if dt > 0.0 => ((approach - rate) / dt, force),
             _ => (0.0, 0.0),
         };
-        // rate = base − (h / m_eff) F(rate), with F the mean normal force over the interval.
-        let base = approach + lead * acceleration + h * previous_force / m_eff;
         let relax = h / m_eff;
-        let window = |rate: f64| {
-            let (lo, hi) = (overlap - rate.abs() * h, overlap + rate.abs() * h);
-            if hi <= 0.0 {
-                (0.0, 0.0)
-            } else if lo >= 0.0 {
-                (overlap, 1.0)
-            } else {
-                let fraction = hi / (hi - lo);
-                (0.5 * hi * fraction, fraction)
-            }
-        };
-        let mut rate = (base - relax * k_n * overlap) / (1.0 + relax * c_n);
+        let explicit = approach + lead * acceleration;
+        if relax * (k_n * h + c_n) >= 0.5 {
+            // A step far beyond t_c/50 (only with a relaxed step limit): the implicit estimate
+            // would not converge, so use the explicit one.
+            let (mean, fraction) = window_of(overlap, explicit, h);
+            return (mean, fraction, explicit);
+        }
+        // rate = base − (h / m_eff) F(rate), with F the mean normal force over the interval.
+        let base = explicit + relax * previous_force;
+        let window = |rate: f64| window_of(overlap, rate, h);
+        let mut rate = (base - relax * k_n * overlap.max(0.0)) / (1.0 + relax * c_n);
         let (mut mean, mut fraction) = window(rate);
         if fraction == 1.0 {
             let force = k_n * overlap + c_n * rate;
