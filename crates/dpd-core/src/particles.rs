@@ -346,28 +346,9 @@ impl Particles {
         velocities: Option<&'a [Vec3]>,
         angular_velocities: Option<&'a [Vec3]>,
     ) -> Result<ForceSplit<'a>> {
-        let velocities = match velocities {
-            Some(v) if v.len() != self.ids.len() => {
-                return Err(CoreError::OutOfRange {
-                    field: "velocity count of the force view",
-                    value: v.len() as f64,
-                    allowed: "equal to the particle count",
-                })
-            }
-            Some(v) => v,
-            None => &self.velocities,
-        };
-        let angular_velocities = match angular_velocities {
-            Some(w) if w.len() != self.angular_velocities.len() => {
-                return Err(CoreError::OutOfRange {
-                    field: "angular velocity count of the force view",
-                    value: w.len() as f64,
-                    allowed: "equal to the particle count when particles rotate, else 0",
-                })
-            }
-            Some(w) => w,
-            None => &self.angular_velocities,
-        };
+        let velocities = replacement(velocities, &self.velocities, "velocity count of the force view")?;
+        let angular_velocities =
+            replacement(angular_velocities, &self.angular_velocities, "angular velocity count of the force view")?;
         let view = ParticleView {
             ids: &self.ids,
             species: &self.species,
@@ -486,6 +467,19 @@ impl Particles {
             }
         }
         h
+    }
+}
+
+/// `given` if it is as long as `stored` (an error naming `field` otherwise), else `stored`.
+fn replacement<'a>(given: Option<&'a [Vec3]>, stored: &'a [Vec3], field: &'static str) -> Result<&'a [Vec3]> {
+    match given {
+        Some(v) if v.len() != stored.len() => Err(CoreError::OutOfRange {
+            field,
+            value: v.len() as f64,
+            allowed: "one entry per particle (angular: when particles rotate, else none)",
+        }),
+        Some(v) => Ok(v),
+        None => Ok(stored),
     }
 }
 
