@@ -1,10 +1,18 @@
 //! # coupling
 //!
 //! The solid-liquid coupling of dpdem: the reduced rough-sphere model of Yang & Yin (Phys.
-//! Rev. E 90, 033311, 2014) used by the seed paper (§2.3.1, Eqs. 19-21). This crate is reserved
-//! and holds no code yet; it will hold:
+//! Rev. E 90, 033311, 2014) used by the seed paper (§2.3.1, Eqs. 19-21).
 //!
-//! * the solid-fluid DPD force with a per-solid cutoff r_cut = 1.249 r_S + 0.369 and a strong
-//!   repulsion a_SL >= a_min from the fitted Eqs. 19 and 21 (reconstructed in `docs/physics.md`);
-//! * walls that keep the fluid in a closed column;
-//! * gravity with the net buoyant weight on solids, and body forces for Poiseuille flow.
+//! * [`fits`]: the cutoff r_cut = 1.249 r_S + 0.369 (Eq. 20) and the minimum repulsion a_min of
+//!   Eqs. 19 (in the fluid density) and 21 (in the solid radius), as reconstructed in
+//!   `docs/physics.md`;
+//! * [`solid_fluid`]: the solid-fluid DPD force with a per-grain cutoff and a strong repulsion;
+//! * [`body`]: the net buoyant weight on solids, and the balanced force of a drag measurement.
+//!
+//! Still to come: walls that keep the fluid in a closed column.
+
+pub mod body;
+pub mod fits;
+pub mod solid_fluid;
+
+pub use solid_fluid::{Repulsion, SolidFluidKernel};

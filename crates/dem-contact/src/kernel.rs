@@ -2,7 +2,7 @@
 //! spring-dashpot with history and Coulomb truncation, torques from each sphere's lever arm.
 
 use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
-use dpd_core::{Pair, PairKernel, PairResult, Particles, Species, StepContext, Vec3};
+use dpd_core::{Pair, PairKernel, PairResult, Particles, RadiusCutoff, Species, StepContext, Vec3};
 
 use crate::law::ContactLaw;
 use crate::spring_dashpot::{collision_time, effective_mass, sphere_mass};
@@ -471,8 +471,9 @@ impl PairKernel for DemKernel {
         (range > 0.0).then_some(range + reach)
     }
 
-    fn contact_margin(&self) -> Option<f64> {
-        Some(if self.timing == ContactTiming::WithinStep { self.lookahead } else { 0.0 })
+    fn radius_cutoff(&self) -> Option<RadiusCutoff> {
+        let offset = if self.timing == ContactTiming::WithinStep { self.lookahead } else { 0.0 };
+        Some(RadiusCutoff { slope: 1.0, offset })
     }
 
     fn begin_step(&mut self, ctx: &StepContext<'_>) {

@@ -70,16 +70,36 @@ impl DpdPair {
     }
 }
 
-/// Parameters of one species pair; `cutoff == 0` marks a pair that does not interact.
-#[derive(Debug, Clone, Copy, Default)]
-struct Coefficients {
-    a: f64,
-    gamma: f64,
-    sigma: f64,
-    cutoff: f64,
-    inverse_cutoff: f64,
+/// The coefficients of one DPD interaction; `cutoff == 0` marks a pair that does not interact.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DpdCoefficients {
+    /// Conservative repulsion a.
+    pub a: f64,
+    /// Friction γ.
+    pub gamma: f64,
+    /// Noise amplitude σ = √(2γk_BT).
+    pub sigma: f64,
+    /// Cutoff r_c.
+    pub cutoff: f64,
+    /// 1 / r_c.
+    pub inverse_cutoff: f64,
     /// σ / √Δt of the current step.
-    random_scale: f64,
+    pub random_scale: f64,
+}
+
+impl DpdCoefficients {
+    /// The magnitudes at distance `dist` below the cutoff, for the relative velocity along e
+    /// `e_dot_v` and noise `theta`.
+    #[inline(always)]
+    pub fn components(&self, dist: f64, e_dot_v: f64, theta: f64) -> DpdComponents {
+        let w = 1.0 - dist * self.inverse_cutoff;
+        DpdComponents {
+            conservative: self.a * w,
+            dissipative: -self.gamma * w * w * e_dot_v,
+            random: self.random_scale * w * theta,
+            energy: 0.5 * self.a * self.cutoff * w * w,
+        }
+    }
 }
 
 /// The three DPD force magnitudes of one pair, along e = r / |r|.
@@ -93,6 +113,16 @@ pub struct DpdComponents {
     pub random: f64,
     /// Pair energy a r_c w² / 2.
     pub energy: f64,
+}
+
+impl DpdComponents {
+    /// The force on i along e = r/|r| (the sum of the three parts) and the pair's result.
+    #[inline(always)]
+    pub fn result(&self, pair: &Pair) -> PairResult {
+        let magnitude = self.conservative + self.dissipative + self.random;
+        let e: Vec3 = if pair.dist > 0.0 { pair.r / pair.dist } else { Vec3::ZERO };
+        PairResult { force: magnitude * e, energy: self.energy, virial: magnitude * pair.dist, ..Default::default() }
+    }
 }
 
 /// The DPD pair kernel with a per-species-pair parameter table.
@@ -109,7 +139,7 @@ pub struct DpdComponents {
 pub struct DpdKernel {
     species_count: u16,
     kt: f64,
-    table: Vec<Coefficients>,
+    table: Vec<DpdCoefficients>,
     stream: u64,
     distribution: NoiseDistribution,
     noise: PairNoise,
@@ -131,7 +161,7 @@ impl DpdKernel {
         Ok(Self {
             species_count,
             kt,
-            table: vec![Coefficients::default(); n * n],
+            table: vec![DpdCoefficients::default(); n * n],
             stream: 0,
             distribution: NoiseDistribution::default(),
             noise: PairNoise::new(0, 0, 0, NoiseDistribution::default()),
@@ -155,7 +185,7 @@ impl DpdKernel {
             }
         }
         let pair = DpdPair::new(pair.a, pair.gamma, pair.cutoff)?;
-        let c = Coefficients {
+        let c = DpdCoefficients {
             a: pair.a,
             gamma: pair.gamma,
             sigma: (2.0 * pair.gamma * self.kt).sqrt(),
@@ -198,14 +228,9 @@ impl DpdKernel {
         if !(pair.dist > 0.0 && pair.dist < c.cutoff) {
             return DpdComponents { conservative: 0.0, dissipative: 0.0, random: 0.0, energy: 0.0 };
         }
-        let w = 1.0 - pair.dist * c.inverse_cutoff;
         let e_dot_v = pair.r.dot(pair.v) / pair.dist;
-        DpdComponents {
-            conservative: c.a * w,
-            dissipative: -c.gamma * w * w * e_dot_v,
-            random: c.random_scale * w * self.noise.theta(pair.i.id, pair.j.id),
-            energy: 0.5 * c.a * c.cutoff * w * w,
-        }
+        let theta = self.noise.theta(pair.i.id, pair.j.id);
+        c.components(pair.dist, e_dot_v, theta)
     }
 }
 
@@ -241,10 +266,7 @@ impl PairKernel for DpdKernel {
 
     #[inline(always)]
     fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
-        let c = self.components(pair);
-        let magnitude = c.conservative + c.dissipative + c.random;
-        let e: Vec3 = if pair.dist > 0.0 { pair.r / pair.dist } else { Vec3::ZERO };
-        PairResult { force: magnitude * e, energy: c.energy, virial: magnitude * pair.dist, ..Default::default() }
+        self.components(pair).result(pair)
     }
 }
 

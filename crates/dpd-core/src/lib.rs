@@ -32,12 +32,12 @@ pub mod wall;
 /// The library's vector type (re-exported so a math-library change does not ripple to users).
 pub use glam::DVec3 as Vec3;
 
-pub use body::Gravity;
+pub use body::{BalancedForce, Gravity, PoiseuilleForce};
 pub use domain::{Boundary, Domain};
 pub use error::{CoreError, Result};
 pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext};
 pub use history::HistoryEntry;
 pub use neighbor::{BruteForce, ChannelId, ChannelSpec, Groups, Neighbor, PairList, SpeciesSet, VerletList};
-pub use pair::{evaluate_oriented, Pair, PairField, PairKernel, PairResult, Site};
+pub use pair::{evaluate_oriented, Pair, PairField, PairKernel, PairResult, RadiusCutoff, Site};
 pub use particles::{ForceSplit, ParticleInit, ParticleView, Particles, Species};
 pub use wall::{Plane, PlaneWalls};

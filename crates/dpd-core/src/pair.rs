@@ -63,6 +63,23 @@ impl Pair {
     }
 }
 
+/// A cutoff that grows with the particles' radii: slope · (R_i + R_j) + offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RadiusCutoff {
+    /// Factor on the sum of the radii.
+    pub slope: f64,
+    /// Constant part (length).
+    pub offset: f64,
+}
+
+impl RadiusCutoff {
+    /// The cutoff of a pair with radii `a` and `b`.
+    #[inline(always)]
+    pub fn distance(&self, a: f64, b: f64) -> f64 {
+        self.slope * (a + b) + self.offset
+    }
+}
+
 /// What a pair kernel returns.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PairResult {
@@ -127,11 +144,11 @@ pub trait PairKernel: Send + Sync + 'static {
     /// Called once per force evaluation before any pair (per-step keys, 1/√dt, ...).
     fn begin_step(&mut self, _ctx: &StepContext<'_>) {}
 
-    /// Some(margin) if the law acts only between particles closer than R_i + R_j + margin
-    /// (contact laws between grains of many sizes): the adapter then skips farther pairs
-    /// without calling [`PairKernel::evaluate`] (their history is reset). `None` (the default):
-    /// only the species cutoff applies.
-    fn contact_margin(&self) -> Option<f64> {
+    /// Some(rule) if the law acts only between particles closer than a distance set by their
+    /// radii, `rule.slope · (R_i + R_j) + rule.offset` (grains of many sizes): the adapter then
+    /// skips farther pairs without calling [`PairKernel::evaluate`] (their history is reset).
+    /// `None` (the default): only the species cutoff applies.
+    fn radius_cutoff(&self) -> Option<RadiusCutoff> {
         None
     }
 
@@ -342,7 +359,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
         let sums = DisjointWrites::new(&mut self.block_sums);
         let current = DisjointWrites::new(current);
         let stateful = std::mem::size_of::<K::History>() > 0;
-        let margin = kernel.contact_margin();
+        let radius_rule = kernel.radius_cutoff();
         let run_block = |block: usize| {
             let (mut energy, mut virial) = (0.0, 0.0);
             for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
@@ -363,8 +380,8 @@ impl<K: PairKernel> ForceField for PairField<K> {
                         Some(c2) => c2,
                         None => row_cut[p.species[j].index()],
                     };
-                    if let Some(margin) = margin {
-                        c2 = c2.min((site_i.radius + p.radii[j] + margin).powi(2));
+                    if let Some(rule) = radius_rule {
+                        c2 = c2.min(rule.distance(site_i.radius, p.radii[j]).powi(2));
                     }
                     if r2 < c2 {
                         let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
