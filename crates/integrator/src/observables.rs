@@ -1,4 +1,5 @@
-//! Observables: temperature, pressure, radial distribution function, block averages.
+//! Observables: temperature, pressure, radial distribution function, velocity profiles, block
+//! averages.
 
 use dpd_core::neighbor::{CellList, ChannelSpec, PairList, SpeciesSet};
 use dpd_core::{CoreError, Domain, Particles};
@@ -258,5 +259,59 @@ impl ThermoSampler {
     /// Wall time spent stepping (not sampling) so far.
     pub fn stepping_time(&self) -> std::time::Duration {
         self.stepping
+    }
+}
+
+/// The mean of one velocity component in slabs along an axis (a flow profile), accumulated over
+/// samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VelocityProfile {
+    component: usize,
+    axis: usize,
+    sums: Vec<f64>,
+    counts: Vec<u64>,
+}
+
+impl VelocityProfile {
+    /// Velocity component `component` averaged in `bins` (≥ 1) equal slabs along `axis` (axes
+    /// 0, 1, 2 = x, y, z).
+    pub fn new(component: usize, axis: usize, bins: usize) -> Result<Self, CoreError> {
+        if component > 2 || axis > 2 {
+            return Err(CoreError::OutOfRange {
+                field: "profile axis",
+                value: component.max(axis) as f64,
+                allowed: "0, 1 or 2",
+            });
+        }
+        if bins == 0 {
+            return Err(CoreError::OutOfRange { field: "profile bins", value: 0.0, allowed: ">= 1" });
+        }
+        Ok(Self { component, axis, sums: vec![0.0; bins], counts: vec![0; bins] })
+    }
+
+    /// Adds the particles of the species in `species` to the profile.
+    pub fn sample(&mut self, particles: &Particles, domain: &Domain, species: SpeciesSet) {
+        let (lo, length) = (domain.lo()[self.axis], domain.lengths()[self.axis]);
+        let bins = self.sums.len();
+        for ((x, v), s) in particles.positions().iter().zip(particles.velocities()).zip(particles.species()) {
+            if species.contains(*s) {
+                let u = (domain.wrap(*x)[self.axis] - lo) / length;
+                let k = ((u * bins as f64) as usize).min(bins - 1);
+                self.sums[k] += v[self.component];
+                self.counts[k] += 1;
+            }
+        }
+    }
+
+    /// (slab centre, mean velocity) per slab; slabs never visited give 0.
+    pub fn profile(&self, domain: &Domain) -> Vec<(f64, f64)> {
+        let (lo, length) = (domain.lo()[self.axis], domain.lengths()[self.axis]);
+        let width = length / self.sums.len() as f64;
+        self.sums
+            .iter()
+            .zip(&self.counts)
+            .enumerate()
+            .map(|(k, (&s, &c))| (lo + (k as f64 + 0.5) * width, if c > 0 { s / c as f64 } else { 0.0 }))
+            .collect()
     }
 }
