@@ -4,6 +4,7 @@
 pub mod bed;
 pub mod collision;
 pub mod rolling;
+pub mod stokes;
 pub mod viscosity;
 
 /// Why an experiment could not give a result.
