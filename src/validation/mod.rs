@@ -3,6 +3,7 @@
 
 pub mod bed;
 pub mod collision;
+pub mod column;
 pub mod rolling;
 pub mod stokes;
 pub mod viscosity;

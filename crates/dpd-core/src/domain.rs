@@ -4,13 +4,23 @@
 use crate::error::{require_finite, CoreError, Result};
 use crate::Vec3;
 
+/// How a particle that crossed a closed face is sent back (see [`Domain::reflect`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reflection {
+    /// Mirror the position, reverse the normal velocity: a slip wall.
+    Specular,
+    /// Mirror the position, reverse the whole velocity: a no-slip wall on average.
+    BounceBack,
+}
+
 /// What happens at the two faces of the box along one axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Boundary {
     /// Periodic images: a particle leaving at `hi` re-enters at `lo`; pair distances use the minimum image.
     Periodic,
-    /// Closed: particles must stay inside `[lo, hi]`; something else (a wall force) keeps them there.
+    /// Closed: particles must stay inside `[lo, hi]`; something else (a wall force, or the
+    /// simulation's reflection at the faces) keeps them there.
     Closed,
 }
 
@@ -130,6 +140,37 @@ impl Domain {
             }
         }
         x
+    }
+
+    /// Reflects a particle that crossed a face of a closed axis back into the box (mirror
+    /// position); reverses the normal velocity component (`Reflection::Specular`) or the whole
+    /// velocity (`Reflection::BounceBack`, no slip on average). Returns whether it reflected.
+    #[inline]
+    pub fn reflect(&self, x: &mut Vec3, v: &mut Vec3, rule: Reflection) -> bool {
+        let mut reflected = false;
+        for k in 0..3 {
+            if self.is_periodic(k) {
+                continue;
+            }
+            let (lo, hi) = (self.lo[k], self.hi[k]);
+            let crossed = if x[k] < lo {
+                x[k] = 2.0 * lo - x[k];
+                true
+            } else if x[k] > hi {
+                x[k] = 2.0 * hi - x[k];
+                true
+            } else {
+                false
+            };
+            if crossed {
+                reflected = true;
+                match rule {
+                    Reflection::Specular => v[k] = -v[k],
+                    Reflection::BounceBack => *v = -*v,
+                }
+            }
+        }
+        reflected
     }
 
     /// Checks that an interaction range fits the box: every periodic edge must be at least

@@ -33,7 +33,7 @@ pub mod wall;
 pub use glam::DVec3 as Vec3;
 
 pub use body::{BalancedForce, Gravity, PoiseuilleForce};
-pub use domain::{Boundary, Domain};
+pub use domain::{Boundary, Domain, Reflection};
 pub use error::{CoreError, Result};
 pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext};
 pub use history::HistoryEntry;

@@ -1,7 +1,8 @@
 //! The simulation driver: particles, box, force fields, neighbour structure and time stepping.
 
 use dpd_core::{
-    Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, StepContext, Vec3, VerletList,
+    Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, Reflection, StepContext,
+    Vec3, VerletList,
 };
 
 use rayon::prelude::*;
@@ -31,9 +32,18 @@ pub struct SimulationBuilder {
     neighbor: Option<Box<dyn Neighbor>>,
     forces: ForceSum,
     start_step: u64,
+    reflection: Option<Reflection>,
 }
 
 impl SimulationBuilder {
+    /// Sends particles that cross a face of a closed axis back into the box after each drift
+    /// (walls for the fluid; see [`Domain::reflect`]). Without it (the default) a particle
+    /// outside a closed axis is an error.
+    pub fn reflect_at_closed_faces(mut self, rule: Reflection) -> Self {
+        self.reflection = Some(rule);
+        self
+    }
+
     /// The step number the run starts at (default 0): a restart continues its step count, and
     /// with it the pair noise and the committed contact history.
     pub fn start_step(mut self, step: u64) -> Self {
@@ -120,6 +130,8 @@ impl SimulationBuilder {
             seed,
             predicted: Vec::new(),
             predicted_spin: Vec::new(),
+            reflection: self.reflection,
+            reflections: 0,
             energy: 0.0,
             virial: 0.0,
             forces_current: false,
@@ -151,6 +163,8 @@ pub struct Simulation {
     seed: u64,
     predicted: Vec<Vec3>,
     predicted_spin: Vec<Vec3>,
+    reflection: Option<Reflection>,
+    reflections: u64,
     energy: f64,
     virial: f64,
     forces_current: bool,
@@ -169,6 +183,7 @@ impl Simulation {
             neighbor: None,
             forces: ForceSum::new(),
             start_step: 0,
+            reflection: None,
         }
     }
 
@@ -197,6 +212,13 @@ impl Simulation {
             );
         }
         self.kick_rotation(0.5 * dt);
+        if let Some(rule) = self.reflection {
+            let domain = &self.domain;
+            let (x, v, _, _) = self.particles.integration_arrays();
+            for (x, v) in x.iter_mut().zip(v.iter_mut()) {
+                self.reflections += domain.reflect(x, v, rule) as u64;
+            }
+        }
         self.step += 1;
         self.forces_current = false;
         let report = self.neighbor.update(&mut self.particles, &self.domain)?;
@@ -316,6 +338,11 @@ impl Simulation {
     /// The neighbour structure.
     pub fn neighbor(&self) -> &dyn Neighbor {
         self.neighbor.as_ref()
+    }
+
+    /// How many times particles were reflected at closed faces so far.
+    pub fn reflections(&self) -> u64 {
+        self.reflections
     }
 
     /// The force fields, in evaluation order.
