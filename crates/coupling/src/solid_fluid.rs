@@ -16,6 +16,7 @@ use dpd_core::error::{require_non_negative, require_positive, CoreError, Result}
 use dpd_core::noise::{NoiseDistribution, PairNoise};
 use dpd_core::{
     ChannelSpec, Pair, PairField, PairKernel, PairResult, Particles, RadiusCutoff, Species, SpeciesSet, StepContext,
+    TimeStepLimit,
 };
 
 use crate::fits::{self, Eq19Reading, CUTOFF_OFFSET, CUTOFF_SLOPE};
@@ -261,6 +262,19 @@ impl PairKernel for SolidFluidKernel {
     fn radius_cutoff(&self) -> Option<RadiusCutoff> {
         // Fluid particles have radius 0, so slope · (R_S + 0) + offset is Eq. 20 per grain.
         Some(RadiusCutoff { slope: CUTOFF_SLOPE, offset: CUTOFF_OFFSET })
+    }
+
+    /// 0.1 √(m r_cut / a_SL) for the lightest fluid particle present.
+    fn time_step_limit(&self, particles: &Particles) -> Result<Option<TimeStepLimit>> {
+        let lightest = (0..particles.len())
+            .filter(|&i| self.fluids.contains(particles.species()[i]))
+            .map(|i| particles.masses()[i])
+            .fold(f64::INFINITY, f64::min);
+        if !lightest.is_finite() || self.solid_species().is_empty() {
+            return Ok(None);
+        }
+        let dt = self.stable_time_step(lightest)?;
+        Ok(Some(TimeStepLimit { dt, reason: "the solid-fluid repulsion (0.1 sqrt(m r_cut / a_SL))".to_string() }))
     }
 
     fn begin_step(&mut self, ctx: &StepContext<'_>) {

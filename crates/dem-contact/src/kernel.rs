@@ -2,7 +2,7 @@
 //! spring-dashpot with history and Coulomb truncation, torques from each sphere's lever arm.
 
 use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
-use dpd_core::{Pair, PairKernel, PairResult, Particles, RadiusCutoff, Species, StepContext, Vec3};
+use dpd_core::{Pair, PairKernel, PairResult, Particles, RadiusCutoff, Species, StepContext, TimeStepLimit, Vec3};
 
 use crate::law::ContactLaw;
 use crate::spring_dashpot::{collision_time, effective_mass, sphere_mass};
@@ -298,12 +298,12 @@ impl DemKernel {
             Role::None => Ok(None),
         };
         let masses = (0..self.roles.len()).map(lightest).collect::<Result<Vec<_>>>()?;
-        self.time_step_limit(&masses).map(|(dt, _)| dt)
+        self.limit_for_masses(&masses).map(|(dt, _)| dt)
     }
 
     /// The smallest t_c / min-steps over the laws, given the two lightest masses per species
     /// (None: absent; ∞ for walls and missing second grains).
-    fn time_step_limit(&self, lightest: &[Option<[f64; 2]>]) -> Result<(f64, String)> {
+    fn limit_for_masses(&self, lightest: &[Option<[f64; 2]>]) -> Result<(f64, String)> {
         let n = self.species_count as usize;
         let mut best = (f64::INFINITY, String::from("no DEM contact"));
         for a in 0..n {
@@ -476,6 +476,12 @@ impl PairKernel for DemKernel {
         Some(RadiusCutoff { slope: 1.0, offset })
     }
 
+    /// t_c / (min steps per contact) of the shortest contact the particles can make.
+    fn time_step_limit(&self, particles: &Particles) -> Result<Option<TimeStepLimit>> {
+        let (dt, reason) = self.limit_for_masses(&self.check_grains(particles)?)?;
+        Ok(dt.is_finite().then_some(TimeStepLimit { dt, reason }))
+    }
+
     fn begin_step(&mut self, ctx: &StepContext<'_>) {
         self.dt = ctx.dt;
         self.lead = (1.0 - ctx.lambda) * ctx.dt;
@@ -485,7 +491,7 @@ impl PairKernel for DemKernel {
     /// per contact) of the lightest contact present, and initial overlaps (O(N²) over grains).
     fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
         let lightest = self.check_grains(particles)?;
-        let (limit, context) = self.time_step_limit(&lightest)?;
+        let (limit, context) = self.limit_for_masses(&lightest)?;
         if ctx.dt > limit {
             return Err(CoreError::TimeStepTooLarge { dt: ctx.dt, limit, context });
         }

@@ -117,7 +117,7 @@ pub enum CoreError {
     InitialOverlap {
         /// Stable id of one particle.
         a: u32,
-        /// Stable id of the other.
+        /// Stable id of the other (u32::MAX − k for wall k of a `PlaneWalls`).
         b: u32,
         /// Their overlap R_a + R_b − distance.
         overlap: f64,

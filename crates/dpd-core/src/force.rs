@@ -79,6 +79,15 @@ impl<'a> Channels<'a> {
     }
 }
 
+/// The largest stable time step one force law allows, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeStepLimit {
+    /// The largest stable Δt.
+    pub dt: f64,
+    /// What sets it, e.g. "DEM contacts of species 0-1 (t_c / 50 for m_eff = 15)".
+    pub reason: String,
+}
+
 /// Access to a force field as [`std::any::Any`], so a composed field can be found again by its
 /// type ([`ForceSum::find`]); implemented for every `'static` type.
 pub trait AsAny {
@@ -111,6 +120,12 @@ pub trait ForceField: Send + AsAny + 'static {
     /// Checks that the field fits the particles and the run (species known, time step stable,
     /// ...), before a run; `ctx` describes the first step.
     fn check(&self, _particles: &Particles, _ctx: &StepContext<'_>) -> Result<()> {
+        Ok(())
+    }
+
+    /// The largest stable time step this field allows for these particles, if it limits it
+    /// (stiff laws: DEM contacts, the solid-fluid repulsion).
+    fn time_step_limits(&self, _particles: &Particles, _out: &mut Vec<TimeStepLimit>) -> Result<()> {
         Ok(())
     }
 
@@ -193,6 +208,10 @@ impl ForceField for ForceSum {
 
     fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
         self.fields.iter().try_for_each(|f| f.check(particles, ctx))
+    }
+
+    fn time_step_limits(&self, particles: &Particles, out: &mut Vec<TimeStepLimit>) -> Result<()> {
+        self.fields.iter().try_for_each(|f| f.time_step_limits(particles, out))
     }
 
     fn accumulate(

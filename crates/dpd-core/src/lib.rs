@@ -35,7 +35,7 @@ pub use glam::DVec3 as Vec3;
 pub use body::{BalancedForce, Gravity, PoiseuilleForce};
 pub use domain::{Boundary, Domain, Reflection};
 pub use error::{CoreError, Result};
-pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext};
+pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext, TimeStepLimit};
 pub use history::HistoryEntry;
 pub use neighbor::{BruteForce, ChannelId, ChannelSpec, Groups, Neighbor, PairList, SpeciesSet, VerletList};
 pub use pair::{evaluate_oriented, Pair, PairField, PairKernel, PairResult, RadiusCutoff, Site};

@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 
 use crate::error::{CoreError, Result};
-use crate::force::{Accumulators, Channels, ForceField, StepContext};
+use crate::force::{Accumulators, Channels, ForceField, StepContext, TimeStepLimit};
 use crate::history::{HistoryEntry, PairHistory};
 use crate::neighbor::{ChannelSpec, Groups, SpeciesSet};
 use crate::particles::{ParticleView, Particles, Species};
@@ -150,6 +150,11 @@ pub trait PairKernel: Send + Sync + 'static {
     /// `None` (the default): only the species cutoff applies.
     fn radius_cutoff(&self) -> Option<RadiusCutoff> {
         None
+    }
+
+    /// The largest stable time step the law allows for these particles, if it limits it.
+    fn time_step_limit(&self, _particles: &Particles) -> Result<Option<TimeStepLimit>> {
+        Ok(None)
     }
 
     /// Checks the kernel against the particles and the run before it starts (radii in range,
@@ -326,6 +331,11 @@ impl<K: PairKernel> ForceField for PairField<K> {
             });
         }
         self.kernel.check(particles, ctx)
+    }
+
+    fn time_step_limits(&self, particles: &Particles, out: &mut Vec<TimeStepLimit>) -> Result<()> {
+        out.extend(self.kernel.time_step_limit(particles)?);
+        Ok(())
     }
 
     fn accumulate(

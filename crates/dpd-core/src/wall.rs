@@ -5,12 +5,15 @@
 //! drifting apart; LAMMPS once injected energy at grazing wall impacts because its wall law had.
 
 use crate::error::{require_finite, CoreError, Result};
-use crate::force::{Accumulators, Channels, ForceField, StepContext};
+use crate::force::{Accumulators, Channels, ForceField, StepContext, TimeStepLimit};
 use crate::history::{HistoryEntry, IdHistory};
 use crate::neighbor::ChannelSpec;
 use crate::pair::{Pair, PairKernel, Site};
 use crate::particles::{ParticleView, Particles, Species};
 use crate::Vec3;
+
+/// The largest overlap with a wall a particle may start with, as a fraction of its diameter.
+pub const INITIAL_OVERLAP: f64 = 0.01;
 
 /// An infinite plane {x : n·x = offset}; particles live on the side n·x > offset.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -160,12 +163,32 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
         for (w, plane) in self.planes.iter().enumerate() {
             for (i, &x) in particles.positions().iter().enumerate() {
                 let species = particles.species()[i];
-                if self.kernel.cutoff(species, self.species).is_some() && plane.distance(x) <= 0.0 {
-                    return Err(CoreError::BehindWall { id: particles.ids()[i], wall: w, distance: plane.distance(x) });
+                if self.kernel.cutoff(species, self.species).is_none() {
+                    continue;
+                }
+                let (distance, radius) = (plane.distance(x), particles.radii()[i]);
+                if distance <= 0.0 {
+                    return Err(CoreError::BehindWall { id: particles.ids()[i], wall: w, distance });
+                }
+                // A sphere may start touching a wall, not pressed into it (1 % of its diameter).
+                let limit = INITIAL_OVERLAP * 2.0 * radius;
+                if radius - distance > limit {
+                    let id = particles.ids()[i];
+                    return Err(CoreError::InitialOverlap {
+                        a: id,
+                        b: u32::MAX - w as u32,
+                        overlap: radius - distance,
+                        limit,
+                    });
                 }
             }
         }
         self.kernel.check(particles, ctx)
+    }
+
+    fn time_step_limits(&self, particles: &Particles, out: &mut Vec<TimeStepLimit>) -> Result<()> {
+        out.extend(self.kernel.time_step_limit(particles)?);
+        Ok(())
     }
 
     fn accumulate(

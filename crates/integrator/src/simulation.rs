@@ -2,7 +2,7 @@
 
 use dpd_core::{
     Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, Reflection, StepContext,
-    Vec3, VerletList,
+    TimeStepLimit, Vec3, VerletList,
 };
 
 use rayon::prelude::*;
@@ -33,6 +33,7 @@ pub struct SimulationBuilder {
     forces: ForceSum,
     start_step: u64,
     reflection: Option<Reflection>,
+    dt_is_cap: bool,
 }
 
 impl SimulationBuilder {
@@ -51,9 +52,19 @@ impl SimulationBuilder {
         self
     }
 
-    /// The time step Δt (> 0), required.
+    /// The time step Δt (> 0); this or [`SimulationBuilder::time_step_at_most`] is required.
     pub fn time_step(mut self, dt: f64) -> Self {
         self.dt = Some(dt);
+        self.dt_is_cap = false;
+        self
+    }
+
+    /// Lets the force fields choose the time step: the smallest of `dt_max` (the fluid's own
+    /// step, say) and the limits the fields report for these particles (DEM t_c/50, the
+    /// solid-fluid stiffness); [`Simulation::time_step_limits`] tells which set it.
+    pub fn time_step_at_most(mut self, dt_max: f64) -> Self {
+        self.dt = Some(dt_max);
+        self.dt_is_cap = true;
         self
     }
 
@@ -95,11 +106,14 @@ impl SimulationBuilder {
 
     /// Validates everything and builds the neighbour lists.
     pub fn build(self) -> Result<Simulation, SimError> {
-        let dt = self.dt.ok_or(SimError::Missing { setting: "time_step" })?;
+        let requested = self.dt.ok_or(SimError::Missing { setting: "time_step" })?;
         let seed = self.seed.ok_or(SimError::Missing { setting: "seed" })?;
-        let scheme = VelocityVerlet::new(dt, self.lambda)?;
         let mut particles = self.particles;
         particles.validate()?;
+        let mut limits = Vec::new();
+        self.forces.time_step_limits(&particles, &mut limits)?;
+        let dt = if self.dt_is_cap { limits.iter().map(|l| l.dt).fold(requested, f64::min) } else { requested };
+        let scheme = VelocityVerlet::new(dt, self.lambda)?;
         self.forces
             .check(&particles, &StepContext { step: 0, dt, lambda: scheme.lambda(), seed, domain: &self.domain })?;
         let mut neighbor = match self.neighbor {
@@ -132,6 +146,7 @@ impl SimulationBuilder {
             predicted_spin: Vec::new(),
             reflection: self.reflection,
             reflections: 0,
+            limits,
             energy: 0.0,
             virial: 0.0,
             forces_current: false,
@@ -165,6 +180,7 @@ pub struct Simulation {
     predicted_spin: Vec<Vec3>,
     reflection: Option<Reflection>,
     reflections: u64,
+    limits: Vec<TimeStepLimit>,
     energy: f64,
     virial: f64,
     forces_current: bool,
@@ -184,6 +200,7 @@ impl Simulation {
             forces: ForceSum::new(),
             start_step: 0,
             reflection: None,
+            dt_is_cap: false,
         }
     }
 
@@ -338,6 +355,12 @@ impl Simulation {
     /// The neighbour structure.
     pub fn neighbor(&self) -> &dyn Neighbor {
         self.neighbor.as_ref()
+    }
+
+    /// The time-step limits the force fields reported at build (the step in use is
+    /// [`Simulation::scheme`]`().dt()`).
+    pub fn time_step_limits(&self) -> &[TimeStepLimit] {
+        &self.limits
     }
 
     /// How many times particles were reflected at closed faces so far.
