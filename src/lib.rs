@@ -11,7 +11,9 @@
 //! * [`integrator`]: the modified velocity-Verlet scheme, the [`Simulation`] driver, observables;
 //! * [`dem`] (crate `dem-contact`): the grains' spring-dashpot contacts with tangential history,
 //!   Coulomb friction and torques;
-//! * [`coupling`], [`sedimentation`]: the solid-liquid forces and the FGM workflow (in progress);
+//! * [`coupling`]: the solid-fluid force of the reduced rough-sphere model, its fits, walls for
+//!   the fluid, the buoyant weight;
+//! * [`sedimentation`]: the FGM workflow (in progress);
 //! * [`validation`]: exactly solvable experiments (collisions, rolling, a poured bed) that the
 //!   examples print and the tests assert.
 //!
@@ -44,11 +46,13 @@ pub use integrator::Simulation;
 
 /// The names most programs need.
 pub mod prelude {
+    pub use coupling::{BuoyantWeight, FluidWall, Repulsion, SolidFluidKernel};
     pub use dem_contact::{ContactLaw, DemKernel};
     pub use dpd_core::dpd::{DpdKernel, DpdPair};
     pub use dpd_core::{
-        init, Boundary, ChannelSpec, CoreError, Domain, ForceField, ForceSum, Gravity, Neighbor, Pair, PairField,
-        PairKernel, PairResult, ParticleInit, Particles, Plane, PlaneWalls, Species, SpeciesSet, Vec3, VerletList,
+        init, BalancedForce, Boundary, ChannelSpec, CoreError, Domain, ForceField, ForceSum, Gravity, Neighbor, Pair,
+        PairField, PairKernel, PairResult, ParticleInit, Particles, Plane, PlaneWalls, PoiseuilleForce, Reflection,
+        Species, SpeciesSet, Vec3, VerletList,
     };
     pub use integrator::{observables, SimError, Simulation};
 }
