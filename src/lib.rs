@@ -12,7 +12,7 @@
 //! * [`dem`] (crate `dem-contact`): the grains' spring-dashpot contacts with tangential history,
 //!   Coulomb friction and torques;
 //! * [`coupling`]: the solid-fluid force of the reduced rough-sphere model, its fits, walls for
-//!   the fluid, the buoyant weight;
+//!   the fluid;
 //! * [`sedimentation`]: the FGM workflow (in progress);
 //! * [`validation`]: exactly solvable experiments (collisions, rolling, a poured bed) that the
 //!   examples print and the tests assert.
@@ -46,7 +46,7 @@ pub use integrator::Simulation;
 
 /// The names most programs need.
 pub mod prelude {
-    pub use coupling::{BuoyantWeight, FluidWall, Repulsion, SolidFluidKernel};
+    pub use coupling::{FluidWall, Repulsion, SolidFluidKernel};
     pub use dem_contact::{ContactLaw, DemKernel};
     pub use dpd_core::dpd::{DpdKernel, DpdPair};
     pub use dpd_core::{

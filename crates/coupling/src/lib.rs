@@ -7,15 +7,15 @@
 //!   Eqs. 19 (in the fluid density) and 21 (in the solid radius), as reconstructed in
 //!   `docs/physics.md`;
 //! * [`solid_fluid`]: the solid-fluid DPD force with a per-grain cutoff and a strong repulsion;
-//! * [`body`]: the net buoyant weight on solids;
 //! * [`wall`]: walls for the fluid at the faces of a closed axis (a mean-field wall force, with
 //!   the simulation reflecting particles at the faces).
+//!
+//! The net buoyant weight on solids, the default gravity for sedimentation, is
+//! `dpd_core::Gravity::with_buoyancy`.
 
-pub mod body;
 pub mod fits;
 pub mod solid_fluid;
 pub mod wall;
 
-pub use body::BuoyantWeight;
 pub use solid_fluid::{Repulsion, SolidFluidKernel};
 pub use wall::FluidWall;

@@ -7,11 +7,18 @@ use crate::neighbor::{ChannelSpec, SpeciesSet};
 use crate::particles::ParticleView;
 use crate::Vec3;
 
-/// F = m g on every particle of the chosen species, with potential energy −m g·x.
+/// F = m g on every particle of the chosen species, with potential energy −m g·x; or, with
+/// [`Gravity::with_buoyancy`], the net buoyant weight (m − ρ_f V) g, V = 4/3 π R³.
+///
+/// The buoyant form is the default for sedimentation: solids feel their net weight and the fluid
+/// none. (Gravity on every particle would let buoyancy emerge from the excluded fluid volume,
+/// which is that of the solid-fluid cutoff, not of r_S: 2.3-2.9 times too large, so HDPE would
+/// float; PHYSICS §8.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gravity {
     acceleration: Vec3,
     species: SpeciesSet,
+    fluid_mass_density: f64,
 }
 
 impl Gravity {
@@ -24,12 +31,25 @@ impl Gravity {
                 allowed: "a finite vector",
             });
         }
-        Ok(Self { acceleration, species })
+        Ok(Self { acceleration, species, fluid_mass_density: 0.0 })
+    }
+
+    /// Subtracts the weight of the fluid a particle displaces, ρ_f 4/3 π R³ g, for a fluid of
+    /// mass density `fluid_mass_density` (≥ 0; number density × fluid particle mass, ρ in DPD
+    /// units).
+    pub fn with_buoyancy(mut self, fluid_mass_density: f64) -> Result<Self> {
+        self.fluid_mass_density = crate::error::require_non_negative("fluid mass density", fluid_mass_density)?;
+        Ok(self)
     }
 
     /// The acceleration.
     pub fn acceleration(&self) -> Vec3 {
         self.acceleration
+    }
+
+    /// The net weight of a particle of mass `mass` and radius `radius`.
+    pub fn weight(&self, mass: f64, radius: f64) -> Vec3 {
+        (mass - self.fluid_mass_density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)) * self.acceleration
     }
 }
 
@@ -51,8 +71,9 @@ impl ForceField for Gravity {
     ) -> Result<()> {
         for i in 0..p.len() {
             if self.species.contains(p.species[i]) {
-                out.force[i] += p.masses[i] * self.acceleration;
-                out.energy -= p.masses[i] * self.acceleration.dot(p.positions[i]);
+                let weight = self.weight(p.masses[i], p.radii[i]);
+                out.force[i] += weight;
+                out.energy -= weight.dot(p.positions[i]);
             }
         }
         Ok(())
@@ -173,5 +194,43 @@ impl ForceField for PoiseuilleForce {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ParticleInit, Particles, Species};
+
+    #[test]
+    fn buoyant_weight_subtracts_the_displaced_fluid() {
+        let g = Vec3::new(0.0, 0.0, -0.5);
+        let solids = SpeciesSet::of(&[Species(1)]);
+        let plain = Gravity::new(g, solids).unwrap();
+        let buoyant = plain.with_buoyancy(3.0).unwrap();
+        let volume = 4.0 / 3.0 * std::f64::consts::PI * 8.0;
+        // Aluminium-like (2.7 × the fluid's mass density) and HDPE-like (0.95 ×) grains of R = 2.
+        for ratio in [2.7, 0.95] {
+            let mass = ratio * 3.0 * volume;
+            assert!((plain.weight(mass, 2.0) - mass * g).length() < 1e-12);
+            let net = buoyant.weight(mass, 2.0);
+            assert!((net - (ratio - 1.0) * 3.0 * volume * g).length() < 1e-9, "{net}");
+        }
+        assert!(plain.with_buoyancy(-1.0).is_err());
+        // Only the chosen species feel it.
+        let mut p = Particles::new(2).unwrap();
+        p.push(ParticleInit::new(Species(0), Vec3::ZERO)).unwrap();
+        p.push(ParticleInit::new(Species(1), Vec3::ONE).radius(2.0).mass(2.7 * 3.0 * volume)).unwrap();
+        let domain = crate::Domain::periodic_cube(10.0).unwrap();
+        let mut force = vec![Vec3::ZERO; 2];
+        let mut out = Accumulators { force: &mut force, torque: &mut [], energy: 0.0, virial: 0.0 };
+        let ids = [];
+        let neighbor = crate::BruteForce::new();
+        let mut field = buoyant;
+        field
+            .accumulate(&StepContext::new(0, 0.01, 0, &domain), &p.view(), Channels::new(&neighbor, &ids), &mut out)
+            .unwrap();
+        assert_eq!(force[0], Vec3::ZERO);
+        assert!((force[1] - 1.7 * 3.0 * volume * g).length() < 1e-9);
     }
 }
