@@ -34,7 +34,8 @@ struct Args {
     /// Fluid-fluid repulsion a_LL (25 water, 95/3 the seed's ethanol).
     #[arg(long, default_value_t = 25.0)]
     a_fluid: f64,
-    /// Solid-fluid repulsion a_SL (default: Eq. 19 at the fluid density).
+    /// Solid-fluid repulsion a_SL (default: Eq. 19 at the fluid density). Giving it is the
+    /// explicit override: values below a_min are accepted, for sensitivity studies.
     #[arg(long)]
     repulsion: Option<f64>,
     /// Use Eq. 21 (in r_S) for a_SL instead of Eq. 19.
