@@ -48,6 +48,11 @@ fn grains_and_fluid(width: f64) -> (Particles, Domain) {
     (p, domain)
 }
 
+/// The error a simulation of `p` with `field` and time step `dt` is refused with.
+fn refused(p: Particles, domain: Domain, dt: f64, field: impl ForceField) -> SimError {
+    Simulation::builder(p, domain).time_step(dt).seed(1).force(field).build().err().expect("the setup was accepted")
+}
+
 fn coupling(a: f64) -> SolidFluidKernel {
     SolidFluidKernel::new(3, 3.0, 1.0, 4.5)
         .unwrap()
@@ -88,13 +93,7 @@ fn time_step_is_the_smallest_limit() {
     assert_eq!(sim.scheme().dt(), smallest);
     // A fixed step above a limit is refused, naming the law.
     let (p, domain) = grains_and_fluid(16.0);
-    let e = Simulation::builder(p, domain)
-        .time_step(0.01)
-        .seed(1)
-        .force(coupling(4000.0).field().unwrap())
-        .build()
-        .err()
-        .unwrap();
+    let e = refused(p, domain, 0.01, coupling(4000.0).field().unwrap());
     assert!(
         matches!(e, SimError::Core(CoreError::TimeStepTooLarge { .. })) && e.to_string().contains("solid-fluid"),
         "{e}"
@@ -105,39 +104,21 @@ fn time_step_is_the_smallest_limit() {
 fn bad_coupled_setups_are_typed_errors() {
     // A periodic axis shorter than twice the largest r_cut (5.99 for r_S = 4.5) plus the skin.
     let (p, domain) = grains_and_fluid(11.0);
-    let e = Simulation::builder(p, domain)
-        .time_step(1e-3)
-        .seed(1)
-        .force(coupling(4000.0).field().unwrap())
-        .build()
-        .err()
-        .unwrap();
+    let e = refused(p, domain, 1e-3, coupling(4000.0).field().unwrap());
     assert!(matches!(e, SimError::Core(CoreError::BoxTooSmall { axis: 'x', .. })), "{e}");
     // A solid pressed into a wall.
     let (mut p, domain) = grains_and_fluid(16.0);
     p.positions_mut()[0].z = 2.5;
     let walls = PlaneWalls::new(dem(), Species(2), vec![Plane::floor(0.0).unwrap()]).unwrap();
-    let e = Simulation::builder(p, domain).time_step(1e-4).seed(1).force(walls).build().err().unwrap();
+    let e = refused(p, domain, 1e-4, walls);
     assert!(matches!(e, SimError::Core(CoreError::InitialOverlap { a: 0, .. })), "{e}");
     // A fluid particle with a radius, and a solid outside its declared radius range.
     let (mut p, domain) = grains_and_fluid(16.0);
     let mut q = Particles::new(3).unwrap();
     q.push(ParticleInit::new(Species(1), Vec3::new(8.0, 8.0, 10.0)).radius(5.0).mass(600.0)).unwrap();
-    let e = Simulation::builder(q, domain.clone())
-        .time_step(1e-4)
-        .seed(1)
-        .force(coupling(4000.0).field().unwrap())
-        .build()
-        .err()
-        .unwrap();
+    let e = refused(q, domain.clone(), 1e-4, coupling(4000.0).field().unwrap());
     assert!(matches!(e, SimError::Core(CoreError::GrainRadius { .. })), "{e}");
     p.push(ParticleInit::new(Species(0), Vec3::new(1.0, 1.0, 1.0)).radius(0.5)).unwrap();
-    let e = Simulation::builder(p, domain)
-        .time_step(1e-4)
-        .seed(1)
-        .force(coupling(4000.0).field().unwrap())
-        .build()
-        .err()
-        .unwrap();
+    let e = refused(p, domain, 1e-4, coupling(4000.0).field().unwrap());
     assert!(e.to_string().contains("fluid particle radius"), "{e}");
 }

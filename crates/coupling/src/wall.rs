@@ -14,7 +14,7 @@
 //! the bulk value up to the wall (measured in docs/validation.md).
 
 use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
-use dpd_core::{Accumulators, ChannelSpec, Channels, ForceField, ParticleView, SpeciesSet, StepContext};
+use dpd_core::{Accumulators, Channels, ForceField, ParticleView, SpeciesSet, StepContext};
 
 /// The mean-field wall force at both faces of one closed axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,10 +56,6 @@ impl FluidWall {
 impl ForceField for FluidWall {
     fn name(&self) -> &str {
         "fluid wall"
-    }
-
-    fn channels(&self) -> Vec<ChannelSpec> {
-        Vec::new()
     }
 
     fn check(&self, _particles: &dpd_core::Particles, ctx: &StepContext<'_>) -> Result<()> {

@@ -3,7 +3,7 @@
 
 use crate::error::{CoreError, Result};
 use crate::force::{Accumulators, Channels, ForceField, StepContext};
-use crate::neighbor::{ChannelSpec, SpeciesSet};
+use crate::neighbor::SpeciesSet;
 use crate::particles::ParticleView;
 use crate::Vec3;
 
@@ -58,10 +58,6 @@ impl ForceField for Gravity {
         "gravity"
     }
 
-    fn channels(&self) -> Vec<ChannelSpec> {
-        Vec::new()
-    }
-
     fn accumulate(
         &mut self,
         _ctx: &StepContext<'_>,
@@ -106,10 +102,6 @@ impl BalancedForce {
 impl ForceField for BalancedForce {
     fn name(&self) -> &str {
         "balanced force"
-    }
-
-    fn channels(&self) -> Vec<ChannelSpec> {
-        Vec::new()
     }
 
     fn accumulate(
@@ -172,10 +164,6 @@ impl PoiseuilleForce {
 impl ForceField for PoiseuilleForce {
     fn name(&self) -> &str {
         "Poiseuille force"
-    }
-
-    fn channels(&self) -> Vec<ChannelSpec> {
-        Vec::new()
     }
 
     fn accumulate(

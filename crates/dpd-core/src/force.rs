@@ -114,8 +114,11 @@ pub trait ForceField: Send + AsAny + 'static {
     /// A short name for messages and reports.
     fn name(&self) -> &str;
 
-    /// The neighbour channels this field needs (empty for fields without pairs).
-    fn channels(&self) -> Vec<ChannelSpec>;
+    /// The neighbour channels this field needs (by default none: field-level forces such as
+    /// gravity and walls need no pairs).
+    fn channels(&self) -> Vec<ChannelSpec> {
+        Vec::new()
+    }
 
     /// Checks that the field fits the particles and the run (species known, time step stable,
     /// ...), before a run; `ctx` describes the first step.

@@ -7,7 +7,6 @@
 use crate::error::{require_finite, CoreError, Result};
 use crate::force::{Accumulators, Channels, ForceField, StepContext, TimeStepLimit};
 use crate::history::{HistoryEntry, IdHistory};
-use crate::neighbor::ChannelSpec;
 use crate::pair::{Pair, PairKernel, Site};
 use crate::particles::{ParticleView, Particles, Species};
 use crate::Vec3;
@@ -146,10 +145,6 @@ impl<K: PairKernel> PlaneWalls<K> {
 impl<K: PairKernel> ForceField for PlaneWalls<K> {
     fn name(&self) -> &str {
         "plane walls"
-    }
-
-    fn channels(&self) -> Vec<ChannelSpec> {
-        Vec::new()
     }
 
     fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
