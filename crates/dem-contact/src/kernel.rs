@@ -321,7 +321,7 @@ impl DemKernel {
                     self.collision_time(Species(a as u16), Species(b as u16), m_eff)? / self.min_steps_per_contact;
                 if limit < best.0 {
                     let context = format!(
-                        "DEM contacts of species {a}-{b} (t_c / {} for m_eff = {m_eff})",
+                        "DEM contacts of species {a}-{b} (t_c / {} for m_eff = {m_eff:.4})",
                         self.min_steps_per_contact
                     );
                     best = (limit, context);

@@ -77,6 +77,7 @@ pub struct PlaneWalls<K: PairKernel> {
     species: Species,
     planes: Vec<Plane>,
     history: Vec<IdHistory<K::History>>,
+    max_initial_overlap: f64,
 }
 
 impl<K: PairKernel> PlaneWalls<K> {
@@ -97,7 +98,15 @@ impl<K: PairKernel> PlaneWalls<K> {
             });
         }
         let history = planes.iter().map(|_| IdHistory::default()).collect();
-        Ok(Self { kernel, species: wall_species, planes, history })
+        Ok(Self { kernel, species: wall_species, planes, history, max_initial_overlap: INITIAL_OVERLAP })
+    }
+
+    /// Sets the largest overlap with a wall a particle may start with, as a fraction of its
+    /// diameter (default [`INITIAL_OVERLAP`]); a restart from a bed resting on the floor needs
+    /// more.
+    pub fn with_max_initial_overlap(mut self, fraction: f64) -> Result<Self> {
+        self.max_initial_overlap = crate::error::require_non_negative("max_initial_overlap", fraction)?;
+        Ok(self)
     }
 
     /// The kernel.
@@ -166,7 +175,7 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
                     return Err(CoreError::BehindWall { id: particles.ids()[i], wall: w, distance });
                 }
                 // A sphere may start touching a wall, not pressed into it (1 % of its diameter).
-                let limit = INITIAL_OVERLAP * 2.0 * radius;
+                let limit = self.max_initial_overlap * 2.0 * radius;
                 if radius - distance > limit {
                     let id = particles.ids()[i];
                     return Err(CoreError::InitialOverlap {
