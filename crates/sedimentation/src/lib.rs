@@ -1,10 +1,35 @@
 //! # sedimentation
 //!
-//! The seed paper's workflow for functionally graded materials (Al and HDPE powders settling
-//! in ethanol). This crate is reserved and holds no code yet; it will hold:
+//! The seed paper's workflow for functionally graded materials: Al and HDPE powders settling
+//! in ethanol, from physical inputs to the composition profile of the dried sediment.
 //!
-//! * scenarios in physical units (TOML), converted to DPD units in one place;
-//! * stage 1 (mixing: random placement of grains, fluid filling the rest, relaxation),
-//!   stage 2 (coupled DPD-DEM settling under gravity), stage 3 (drying: DEM packing alone);
-//! * the gradation of the dried bed in layers, from exact sphere-cap volumes, written as CSV,
-//!   SVG and JSON, with LAMMPS-format trajectories.
+//! * [`Scenario`]: the inputs in physical units (TOML or Rust), validated field by field;
+//! * [`units::Plan`]: the conversion to DPD units (PHYSICS §5.3) and the dimensionless numbers;
+//! * [`mixing`]: stage 1 (grains placed without overlap, fluid outside their exclusion zones);
+//! * [`model`]: the force fields of each stage;
+//! * [`workflow::run`]: relaxation, stage 2 (coupled DPD-DEM settling), stage 3 (drying, DEM
+//!   alone), the gradation, files and checkpoints;
+//! * [`gradation`]: exact sphere-slab volumes per layer and the corrected Eq. 22.
+//!
+//! ```no_run
+//! let scenario = sedimentation::presets::preset("default").unwrap();
+//! let options = sedimentation::RunOptions { out_dir: Some("out".into()), resume: false };
+//! let summary = sedimentation::run(&scenario, &options, &mut sedimentation::Quiet).unwrap();
+//! println!("bottom-minus-top Al fraction: {:.3}", summary.gradation.strength());
+//! ```
+
+pub mod checkpoint;
+pub mod error;
+pub mod gradation;
+pub mod mixing;
+pub mod model;
+pub mod output;
+pub mod presets;
+pub mod scenario;
+pub mod units;
+pub mod workflow;
+
+pub use error::{Result, SedimentationError};
+pub use scenario::Scenario;
+pub use units::Plan;
+pub use workflow::{run, Observer, Progress, Quiet, RunOptions, Summary};

@@ -1,0 +1,134 @@
+//! Ready-made scenarios: `default` (small, shows the gradation in minutes), `table2` (the
+//! seed's Table 2), `solid-fraction-NN` (Fig. 13, NN = 10-50 % solids) and `al-size-DD`
+//! (Fig. 15, D_Al = 28/36/42/50 μm). All use Al and HDPE in ethanol at 20 °C.
+
+use crate::error::{Result, SedimentationError};
+use crate::scenario::*;
+
+/// Aluminium density, kg/m³.
+pub const ALUMINIUM_DENSITY: f64 = 2700.0;
+/// HDPE density, kg/m³ (930-970; PHYSICS §5.1).
+pub const HDPE_DENSITY: f64 = 950.0;
+/// Ethanol density at 20 °C, kg/m³.
+pub const ETHANOL_DENSITY: f64 = 789.0;
+/// Ethanol viscosity at 20 °C, Pa·s.
+pub const ETHANOL_VISCOSITY: f64 = 1.144e-3;
+
+/// Names [`preset`] knows.
+pub const NAMES: &[&str] = &[
+    "default",
+    "table2",
+    "solid-fraction-10",
+    "solid-fraction-20",
+    "solid-fraction-30",
+    "solid-fraction-40",
+    "solid-fraction-50",
+    "al-size-28",
+    "al-size-36",
+    "al-size-42",
+    "al-size-50",
+];
+
+/// `x` micrometres in metres (a division, so round numbers stay round in TOML).
+fn um(x: f64) -> f64 {
+    x / 1e6
+}
+
+fn ethanol() -> Liquid {
+    // a = 95 k_BT / ρ (seed §2.3.1), given as κ⁻¹ = 1 + 2 · 0.101 · 95 = 20.19.
+    Liquid {
+        name: "ethanol".into(),
+        density: ETHANOL_DENSITY,
+        viscosity: ETHANOL_VISCOSITY,
+        repulsion: None,
+        inverse_compressibility: Some(1.0 + 2.0 * crate::units::GW_ALPHA * 95.0),
+    }
+}
+
+fn solid(name: &str, density: f64, diameter: Diameters, volume_fraction: f64) -> Solid {
+    Solid { name: name.into(), density, diameter, volume_fraction, restitution: 0.5, friction: 0.3 }
+}
+
+fn gaussian(mean: f64, sd: f64, min: f64, max: f64) -> Diameters {
+    Diameters::Gaussian { mean: um(mean), sd: um(sd), min: um(min), max: um(max) }
+}
+
+/// The small default: Al 38-45 μm and HDPE 21-28 μm (the experiment's sieve fractions, Gaussian
+/// within them), 5 % each by volume, in a 100 × 100 × 480 μm column at L = 10 μm (grains
+/// 2.1-4.5 DPD units across, about 10,000 fluid particles), gravity × 50 so that Al settles at
+/// about 0.16 DPD units per time unit (Re ≈ 2: a warning says so).
+fn default_scenario() -> Scenario {
+    Scenario {
+        name: "default".into(),
+        seed: 2026,
+        liquid: ethanol(),
+        solids: vec![
+            solid("Al", ALUMINIUM_DENSITY, gaussian(41.5, 2.0, 38.0, 45.0), 0.05),
+            solid("HDPE", HDPE_DENSITY, gaussian(24.5, 2.0, 21.0, 28.0), 0.05),
+        ],
+        container: Container { height: um(480.0), cross_section: [um(100.0); 2], side_walls: false },
+        resolution: Resolution { length_unit: Some(um(10.0)), n_ratio: None },
+        dpd: DpdSettings::default(),
+        contact: ContactSettings { max_overlap: 0.02, ..Default::default() },
+        time_step: TimeStepPolicy::default(),
+        gravity: GravitySettings { speed_up: 50.0, ..Default::default() },
+        stop: StopCriteria { max_time: 6.0e-3, settled_window: 40.0, ..Default::default() },
+        output: OutputSettings {
+            record_every: 500,
+            trajectory_every: 10_000,
+            checkpoint_every: 20_000,
+            ..Default::default()
+        },
+    }
+}
+
+/// The seed's Table 2: height 300 DPD units at L = 5.2 μm (1.56 mm), D_Al = 7-9 and
+/// D_HDPE = 4-6 units (36.4-46.8 μm and 20.8-31.2 μm, uniform), ϕ_Al = 2.5 %, ϕ_HDPE = 7.5 %,
+/// a 30 × 30 unit cross-section (set `container.cross_section` for another).
+fn table2() -> Scenario {
+    let mut s = default_scenario();
+    s.name = "table2".into();
+    s.solids = vec![
+        solid("Al", ALUMINIUM_DENSITY, Diameters::Uniform { min: um(36.4), max: um(46.8) }, 0.025),
+        solid("HDPE", HDPE_DENSITY, Diameters::Uniform { min: um(20.8), max: um(31.2) }, 0.075),
+    ];
+    s.container = Container { height: um(1560.0), cross_section: [um(156.0); 2], side_walls: false };
+    s.resolution = Resolution { length_unit: Some(um(5.2)), n_ratio: None };
+    s.stop.max_time = 1.0;
+    s
+}
+
+/// Fig. 13: the default with `percent` % solids, Al:HDPE = 1:3.
+fn solid_fraction(percent: f64) -> Scenario {
+    let mut s = default_scenario();
+    s.name = format!("solid-fraction-{percent}");
+    s.solids[0].volume_fraction = 0.25 * percent / 100.0;
+    s.solids[1].volume_fraction = 0.75 * percent / 100.0;
+    s
+}
+
+/// Fig. 15: D_Al = `diameter` μm (± 1 μm Gaussian, ± 3 μm range), D_HDPE = 24 μm, ϕ_Al = 5 %,
+/// ϕ_HDPE = 15 %.
+fn al_size(diameter: f64) -> Scenario {
+    let mut s = default_scenario();
+    s.name = format!("al-size-{diameter}");
+    s.solids[0].diameter = gaussian(diameter, 1.0, diameter - 3.0, diameter + 3.0);
+    s.solids[1].diameter = gaussian(24.0, 1.0, 21.0, 27.0);
+    s
+}
+
+/// The preset called `name` (see [`NAMES`]).
+pub fn preset(name: &str) -> Result<Scenario> {
+    let number = |prefix: &str| name.strip_prefix(prefix).and_then(|n| n.parse::<f64>().ok());
+    let scenario = match name {
+        "default" => default_scenario(),
+        "table2" => table2(),
+        _ if NAMES.contains(&name) && name.starts_with("solid-fraction-") => {
+            solid_fraction(number("solid-fraction-").unwrap_or(10.0))
+        }
+        _ if NAMES.contains(&name) && name.starts_with("al-size-") => al_size(number("al-size-").unwrap_or(28.0)),
+        _ => return Err(SedimentationError::UnknownPreset { name: name.into(), known: NAMES.join(", ") }),
+    };
+    scenario.validate()?;
+    Ok(scenario)
+}
