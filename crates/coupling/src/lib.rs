@@ -7,6 +7,8 @@
 //!   Eqs. 19 (in the fluid density) and 21 (in the solid radius), as reconstructed in
 //!   `docs/physics.md`;
 //! * [`solid_fluid`]: the solid-fluid DPD force with a per-grain cutoff and a strong repulsion;
+//! * [`mean_force`]: the opposite of the fluid-mediated (depletion) mean force between grains,
+//!   from a measured table, so that grains in the fluid do not stick;
 //! * [`wall`]: walls for the fluid at the faces of a closed axis (a mean-field wall force, with
 //!   the simulation reflecting particles at the faces).
 //!
@@ -14,8 +16,10 @@
 //! `dpd_core::Gravity::with_buoyancy`.
 
 pub mod fits;
+pub mod mean_force;
 pub mod solid_fluid;
 pub mod wall;
 
+pub use mean_force::{MeanForceCorrection, MeanForceTable};
 pub use solid_fluid::{Repulsion, SolidFluidKernel};
 pub use wall::FluidWall;
