@@ -9,8 +9,9 @@
 //! cargo run --release --example sedimentation -- --preset table2 --print-config > table2.toml
 //! ```
 //!
-//! Files in the output directory: scenario.toml, settling.csv, trajectory.dump (LAMMPS dump
-//! custom: OVITO, MDAnalysis), checkpoint.bin, gradation.csv, gradation.svg, summary.json.
+//! Files in the output directory: scenario.toml, settling.csv, trajectory.dump (the settling
+//! grains) and bed.dump (the dried bed), both LAMMPS `dump custom` that OVITO and MDAnalysis
+//! read (`scripts/check_dump.py`), checkpoint.bin, gradation.csv, gradation.svg, summary.json.
 //! With `--json`, stdout gets exactly one JSON object (the summary); progress goes to stderr.
 
 use std::path::PathBuf;
@@ -23,7 +24,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[derive(Parser, Debug)]
 #[command(about = "Sedimentation of an Al/HDPE powder in ethanol and the gradation of the dried sediment")]
 struct Args {
-    /// A preset: default, table2, solid-fraction-10..50, al-size-28/36/42/50.
+    /// A preset: default, table2, solid-fraction-10..50, al-size-28/36/42/50,
+    /// coarse-graining-1..5, coarse-graining-1-al10/15/20.
     #[arg(long, default_value = "default", conflicts_with = "config")]
     preset: String,
     /// A scenario file (TOML) instead of a preset.
@@ -76,7 +78,11 @@ impl Observer for Terminal {
         }
         if let Some((_, bar)) = &self.bar {
             bar.set_position(p.step);
-            bar.set_message(format!("t = {:.3e} s, settled {:.0} %", p.physical_time, 100.0 * p.settled_fraction));
+            if p.stage == "calibrate" {
+                bar.set_message("species pairs (mean force between grains at rest)");
+            } else {
+                bar.set_message(format!("t = {:.3e} s, settled {:.0} %", p.physical_time, 100.0 * p.settled_fraction));
+            }
         }
     }
 }

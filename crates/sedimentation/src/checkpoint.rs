@@ -20,7 +20,7 @@ use crate::error::{Result, SedimentationError};
 /// First bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"DPDEMCKP";
 /// Format version; bumped whenever the payload changes.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// One particle's state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -5,6 +5,9 @@
 //!
 //! * [`Scenario`]: the inputs in physical units (TOML or Rust), validated field by field;
 //! * [`units::Plan`]: the conversion to DPD units (PHYSICS §5.3) and the dimensionless numbers;
+//! * [`calibration`]: the fluid-mediated mean force between two grains at rest, measured per
+//!   pair of species at the start of a run and cancelled during it (grains would stick
+//!   otherwise);
 //! * [`mixing`]: stage 1 (grains placed without overlap, fluid outside their exclusion zones);
 //! * [`model`]: the force fields of each stage;
 //! * [`workflow::run`]: relaxation, stage 2 (coupled DPD-DEM settling), stage 3 (drying, DEM
@@ -18,6 +21,7 @@
 //! println!("bottom-minus-top Al fraction: {:.3}", summary.gradation.strength());
 //! ```
 
+pub mod calibration;
 pub mod checkpoint;
 pub mod error;
 pub mod gradation;

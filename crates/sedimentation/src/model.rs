@@ -3,12 +3,13 @@
 //!
 //! Species: 0 is the fluid, 1..=n the scenario's solids in order, n + 1 the walls.
 
-use coupling::{FluidWall, Repulsion, SolidFluidKernel};
+use coupling::{FluidWall, MeanForceCorrection, Repulsion, SolidFluidKernel};
 use dem_contact::{ContactLaw, DemKernel};
 use dpd_core::dpd::{DpdKernel, DpdPair};
 use dpd_core::{Domain, Gravity, PairField, Particles, Plane, PlaneWalls, Reflection, Species, SpeciesSet, Vec3};
 use integrator::Simulation;
 
+use crate::calibration::PairCalibration;
 use crate::error::Result;
 use crate::mixing::FLUID;
 use crate::scenario::Scenario;
@@ -93,11 +94,32 @@ fn planes(scenario: &Scenario, domain: &Domain, clearance: f64) -> Result<Vec<Pl
     Ok(planes)
 }
 
+/// The correction of the fluid-mediated mean force between grains from `calibration`, or None
+/// without tables.
+pub fn mean_force_correction(
+    scenario: &Scenario,
+    plan: &Plan,
+    calibration: &[PairCalibration],
+) -> Result<Option<MeanForceCorrection>> {
+    if calibration.is_empty() {
+        return Ok(None);
+    }
+    let mut kernel = MeanForceCorrection::new(scenario.solids.len() as u16 + 2)?;
+    for c in calibration {
+        let (a, b) = c.species;
+        let largest = (plan.solids[a].radius_range.1, plan.solids[b].radius_range.1);
+        kernel = kernel.with_table(solid_species(a), solid_species(b), c.table()?, largest)?;
+    }
+    Ok(Some(kernel))
+}
+
 /// A simulation of `stage` over `particles` (fluid and grains for relaxation and settling,
-/// grains only for drying), starting its step count at `start_step`.
+/// grains only for drying), starting its step count at `start_step`; `calibration` holds the
+/// mean-force tables cancelled while there is fluid (none: no correction).
 pub fn simulation(
     scenario: &Scenario,
     plan: &Plan,
+    calibration: &[PairCalibration],
     particles: Particles,
     domain: Domain,
     stage: Stage,
@@ -147,6 +169,9 @@ pub fn simulation(
         for axis in 0..2 {
             builder = builder.force(FluidWall::new(axis, fluids, fluid.repulsion, fluid.density, 1.0)?);
         }
+    }
+    if let Some(correction) = mean_force_correction(scenario, plan, calibration)? {
+        builder = builder.force(PairField::new(correction)?.named("mean-force correction"));
     }
     if stage == Stage::Settle {
         let gravity = if scenario.gravity.on_fluid {

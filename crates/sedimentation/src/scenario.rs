@@ -41,6 +41,9 @@ pub struct Scenario {
     /// DEM contact stiffness.
     #[serde(default)]
     pub contact: ContactSettings,
+    /// The correction of the fluid-mediated mean force between grains.
+    #[serde(default)]
+    pub mean_force: MeanForceSettings,
     /// How the time step is chosen.
     #[serde(default)]
     pub time_step: TimeStepPolicy,
@@ -187,6 +190,27 @@ impl Default for DpdSettings {
     }
 }
 
+/// The correction of the fluid-mediated (depletion) mean force between grains
+/// (`coupling::mean_force`), measured for each pair of species at the start of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeanForceSettings {
+    /// Measure and cancel it (default); off, grains that touch in the fluid stick together.
+    pub correct: bool,
+    /// Spacing of the measured surface gaps, DPD lengths.
+    pub gap_step: f64,
+    /// Fluid equilibration before each gap is sampled, DPD time.
+    pub equilibrate_time: f64,
+    /// Sampling per gap, DPD time.
+    pub sample_time: f64,
+}
+
+impl Default for MeanForceSettings {
+    fn default() -> Self {
+        Self { correct: true, gap_step: 0.2, equilibrate_time: 3.0, sample_time: 12.0 }
+    }
+}
+
 /// How a_SL is chosen: `"eq19"`, `"eq21"` or a number.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
@@ -265,11 +289,16 @@ pub struct GravitySettings {
     /// feels its net weight (ρ_s − ρ_f) V g instead).
     #[serde(default)]
     pub on_fluid: bool,
+    /// The acceleration in DPD units, overriding `acceleration × speed_up` (e.g. the seed's
+    /// Table 1 g_DPD = 0.202 / n_ratio³, whose unit convention PHYSICS §5.4 cannot pin down);
+    /// the speed-up it implies is reported.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dpd_acceleration: Option<f64>,
 }
 
 impl Default for GravitySettings {
     fn default() -> Self {
-        Self { acceleration: 9.81, speed_up: 1.0, on_fluid: false }
+        Self { acceleration: 9.81, speed_up: 1.0, on_fluid: false, dpd_acceleration: None }
     }
 }
 
@@ -457,6 +486,12 @@ impl Scenario {
         in_range("time_step.steps_per_contact", self.time_step.steps_per_contact, 10.0, 1e6, "in [10, 1e6]", false)?;
         non_negative("gravity.acceleration", self.gravity.acceleration)?;
         positive("gravity.speed_up", self.gravity.speed_up)?;
+        positive("mean_force.gap_step", self.mean_force.gap_step)?;
+        non_negative("mean_force.equilibrate_time", self.mean_force.equilibrate_time)?;
+        positive("mean_force.sample_time", self.mean_force.sample_time)?;
+        if let Some(g) = self.gravity.dpd_acceleration {
+            non_negative("gravity.dpd_acceleration", g)?;
+        }
         let s = &self.stop;
         non_negative("stop.relax_time", s.relax_time)?;
         positive("stop.settled_speed_fraction", s.settled_speed_fraction)?;

@@ -102,6 +102,9 @@ pub struct Plan {
     pub fluid: FluidPlan,
     /// Gravitational acceleration in DPD units (speed-up included).
     pub gravity: f64,
+    /// The run's acceleration over the physical one (the stated speed-up, or the one a
+    /// `gravity.dpd_acceleration` implies).
+    pub gravity_speed_up: f64,
     /// Box edges (x, y, z).
     pub edges: [f64; 3],
     /// The solid species, in scenario order.
@@ -162,7 +165,10 @@ impl Plan {
         let mass = liquid.density * length.powi(3) / dpd.density;
         let kinematic_physical = liquid.viscosity / liquid.density;
         let time = viscosity / dpd.density * length * length / kinematic_physical;
-        let gravity = scenario.gravity.acceleration * scenario.gravity.speed_up * time * time / length;
+        let gravity = scenario
+            .gravity
+            .dpd_acceleration
+            .unwrap_or(scenario.gravity.acceleration * scenario.gravity.speed_up * time * time / length);
         let sound_speed = ((1.0 + 2.0 * GW_ALPHA * repulsion * dpd.density / dpd.kt) * dpd.kt).sqrt();
         let edges = [
             scenario.container.cross_section[0] / length,
@@ -237,10 +243,15 @@ impl Plan {
         }
         if !scenario.container.side_walls {
             // Minimum image needs periodic edges of at least twice the longest interaction:
-            // a DEM contact between the largest grains (with the contact search's 0.05 lookahead)
-            // or the solid-fluid cutoff of the largest grain.
+            // a DEM contact between the largest grains (with the contact search's 0.05
+            // lookahead), the solid-fluid cutoff of the largest grain, or the mean-force
+            // correction between the two largest grains.
             let r_max = solids.iter().map(|s| s.radius_range.1).fold(0.0, f64::max);
-            let range = (2.0 * r_max + 0.05).max(fits::cutoff(r_max)?);
+            let mut range = (2.0 * r_max + 0.05).max(fits::cutoff(r_max)?);
+            if scenario.mean_force.correct {
+                let typical = solids.iter().map(|s| s.typical_radius).fold(0.0, f64::max);
+                range = range.max(2.0 * r_max + crate::calibration::coupling_range(typical, typical)?);
+            }
             for axis in 0..2 {
                 if edges[axis] < 2.0 * range {
                     return Err(SedimentationError::field(
@@ -280,6 +291,11 @@ impl Plan {
                 sound_speed,
             },
             gravity,
+            gravity_speed_up: if gravity > 0.0 {
+                gravity * length / (time * time * scenario.gravity.acceleration)
+            } else {
+                0.0
+            },
             edges,
             solids,
             stiffness,
@@ -296,7 +312,7 @@ impl Plan {
         let mut out = format!(
             "units: length {:.4e} m, mass {:.4e} kg, time {:.4e} s\n\
              fluid: rho {} a {:.3} gamma {} kT {} eta {:.4} ({}), c_s {:.3}\n\
-             box {:.2} x {:.2} x {:.2}, gravity {:.4e}, k_n {:.4e}-{:.4e} ({})\n",
+             box {:.2} x {:.2} x {:.2}, gravity {:.4e} ({:.4} x physical), k_n {:.4e}-{:.4e} ({})\n",
             u.length,
             u.mass,
             u.time,
@@ -311,6 +327,7 @@ impl Plan {
             self.edges[1],
             self.edges[2],
             self.gravity,
+            self.gravity_speed_up,
             self.stiffness.iter().flatten().chain(&self.wall_stiffness).fold(f64::INFINITY, |a, &b| a.min(b)),
             self.stiffness.iter().flatten().chain(&self.wall_stiffness).fold(0.0, |a: f64, &b| a.max(b)),
             self.stiffness_source

@@ -8,6 +8,7 @@ use dpd_core::{Domain, ParticleInit, Particles, Species};
 use integrator::Simulation;
 use serde::{Deserialize, Serialize};
 
+use crate::calibration::{self, PairCalibration};
 use crate::checkpoint::{self, SimulationState};
 use crate::error::{Result, SedimentationError};
 use crate::gradation::{gradation, Gradation};
@@ -136,6 +137,9 @@ pub struct Summary {
     pub scenario: String,
     /// The scenario in DPD units.
     pub plan: Plan,
+    /// The measured fluid-mediated mean force between grains of each pair of species, cancelled
+    /// during the run (empty when `mean_force.correct` is off).
+    pub mean_force: Vec<PairCalibration>,
     /// Stage 1.
     pub mixing: MixingReport,
     /// The fluid's relaxation.
@@ -165,6 +169,7 @@ struct SettleCheckpoint {
     scenario: String,
     state: SimulationState,
     records: Vec<Record>,
+    mean_force: Vec<PairCalibration>,
     mixing: MixingReport,
     relax: RelaxReport,
     trajectory_bytes: u64,
@@ -176,8 +181,10 @@ pub mod files {
     pub const SCENARIO: &str = "scenario.toml";
     /// Settling records.
     pub const SETTLING: &str = "settling.csv";
-    /// Trajectory.
+    /// The settling trajectory (LAMMPS `dump custom`, every `output.trajectory_every` steps).
     pub const TRAJECTORY: &str = "trajectory.dump";
+    /// The dried bed, one frame of grains (LAMMPS `dump custom`).
+    pub const BED: &str = "bed.dump";
     /// Checkpoint.
     pub const CHECKPOINT: &str = "checkpoint.bin";
     /// Layers.
@@ -355,6 +362,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
                     let _ = std::fs::remove_file(dir.join(name));
                 }
             }
+            let mean_force = mean_force_tables(scenario, &plan, observer)?;
             let (particles, mixing) = mixing::mix(scenario, &plan)?;
             observer.message(&format!(
                 "mixing: {} grains ({} by random sequential addition, {} pushed apart in {} sweeps, max overlap {:.2e}), {} fluid particles",
@@ -366,12 +374,13 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
                 mixing.fluid_particles
             ));
             let relax_started = Instant::now();
-            let (state, relax) = relax(scenario, &plan, particles, domain.clone(), observer)?;
+            let (state, relax) = relax(scenario, &plan, &mean_force, particles, domain.clone(), observer)?;
             relax_seconds_per_step = relax_started.elapsed().as_secs_f64() / relax.steps.max(1) as f64;
             SettleCheckpoint {
                 scenario: scenario_text.clone(),
                 state,
                 records: Vec::new(),
+                mean_force,
                 mixing,
                 relax,
                 trajectory_bytes: 0,
@@ -380,7 +389,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
     };
 
     // Stage 2.
-    let mut sim = rebuild(scenario, &plan, &ckpt.state, &domain, Stage::Settle)?;
+    let mut sim = rebuild(scenario, &plan, &ckpt.mean_force, &ckpt.state, &domain, Stage::Settle)?;
     let dt = sim.scheme().dt();
     if ckpt.records.is_empty() {
         ckpt.records.push(record(&sim, names.len(), &plan));
@@ -437,7 +446,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
                 checkpoint::write_atomically(&file, &checkpoint::encode(&ckpt)?)?;
                 output::write_text(&file.with_file_name(files::SETTLING), &settling_csv(&ckpt.records, &names))?;
             }
-            sim = rebuild(scenario, &plan, &ckpt.state, &domain, Stage::Settle)?;
+            sim = rebuild(scenario, &plan, &ckpt.mean_force, &ckpt.state, &domain, Stage::Settle)?;
         }
     }
     let temperatures: Vec<f64> = ckpt.records.iter().skip(1).map(|r| r.fluid_temperature).collect();
@@ -462,7 +471,8 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
     // Stage 3.
     let (dry_sim, dry) = dry(scenario, &plan, &sim, observer)?;
     let end_step = sim.step() + dry.steps;
-    if let Some(file) = path(files::TRAJECTORY) {
+    if let Some(file) = path(files::BED) {
+        truncate(&file, 0)?;
         output::append_dump_frame(&file, end_step, dry_sim.domain(), dry_sim.particles(), |_| true)?;
     }
 
@@ -488,6 +498,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
     let summary = Summary {
         scenario: scenario.name.clone(),
         plan,
+        mean_force: ckpt.mean_force,
         mixing: ckpt.mixing,
         relax: ckpt.relax,
         settle,
@@ -542,15 +553,50 @@ fn truncate(path: &Path, len: u64) -> Result<()> {
     }
 }
 
+/// The mean-force tables of every pair of solid species (none when the correction is off),
+/// with a report of the contact values and the time taken.
+fn mean_force_tables(scenario: &Scenario, plan: &Plan, observer: &mut dyn Observer) -> Result<Vec<PairCalibration>> {
+    if !scenario.mean_force.correct {
+        observer.message("mean-force correction off: grains that touch in the fluid will stick (depletion)");
+        return Ok(Vec::new());
+    }
+    let started = Instant::now();
+    let tables = calibration::calibrate(plan, &scenario.mean_force, scenario.seed, |done, total| {
+        observer.progress(&Progress {
+            stage: "calibrate",
+            step: done as u64,
+            steps_max: total as u64,
+            physical_time: 0.0,
+            settled_fraction: 0.0,
+        })
+    })?;
+    let contact: Vec<String> = tables
+        .iter()
+        .map(|c| {
+            let (a, b) = c.species;
+            let f = c.points.first().map_or(0.0, |p| p.force);
+            format!("{}-{} {:.1} (to gap {:.2})", plan.solids[a].name, plan.solids[b].name, f, c.range)
+        })
+        .collect();
+    observer.message(&format!(
+        "mean force between grains at rest at contact (cancelled): {}; measured in {:.0} s",
+        contact.join(", "),
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(tables)
+}
+
 /// A simulation of `stage` from a captured state.
 fn rebuild(
     scenario: &Scenario,
     plan: &Plan,
+    calibration: &[PairCalibration],
     state: &SimulationState,
     domain: &Domain,
     stage: Stage,
 ) -> Result<Simulation> {
-    let mut sim = model::simulation(scenario, plan, state.particles()?, domain.clone(), stage, state.step)?;
+    let mut sim =
+        model::simulation(scenario, plan, calibration, state.particles()?, domain.clone(), stage, state.step)?;
     state.restore_histories(&mut sim);
     Ok(sim)
 }
@@ -560,12 +606,13 @@ fn rebuild(
 fn relax(
     scenario: &Scenario,
     plan: &Plan,
+    calibration: &[PairCalibration],
     particles: Particles,
     domain: Domain,
     observer: &mut dyn Observer,
 ) -> Result<(SimulationState, RelaxReport)> {
     let before = fluid_temperature(&particles);
-    let mut sim = model::simulation(scenario, plan, particles, domain, Stage::Relax, 0)?;
+    let mut sim = model::simulation(scenario, plan, calibration, particles, domain, Stage::Relax, 0)?;
     let steps = (scenario.stop.relax_time / sim.scheme().dt()).ceil() as u64;
     let chunk = (steps / 20).max(1);
     let mut closest = f64::INFINITY;
@@ -643,7 +690,7 @@ fn dry(
                 .inertia(if inv > 0.0 { 1.0 / inv } else { 0.0 }),
         )?;
     }
-    let mut sim = model::simulation(scenario, plan, grains, settled.domain().clone(), Stage::Dry, 0)?;
+    let mut sim = model::simulation(scenario, plan, &[], grains, settled.domain().clone(), Stage::Dry, 0)?;
     let dt = sim.scheme().dt();
     let fall_time = (2.0 * plan.edges[2] / plan.gravity.max(f64::MIN_POSITIVE)).sqrt();
     let kinetic = |s: &Simulation| s.particles().kinetic_energy() + s.particles().rotational_energy();
