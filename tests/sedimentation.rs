@@ -6,7 +6,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
 use dpdem::sedimentation::scenario::{Diameters, Scenario};
-use dpdem::sedimentation::{presets, run, Observer, Plan, Progress, Quiet, RunOptions, SedimentationError, Summary};
+use dpdem::sedimentation::{
+    mixing, presets, run, Observer, Plan, Progress, Quiet, RunOptions, SedimentationError, Summary,
+};
 
 fn message(result: Result<impl std::fmt::Debug, SedimentationError>) -> String {
     result.expect_err("must be refused").to_string()
@@ -225,4 +227,40 @@ fn a_crashed_run_resumes_bitwise() {
     assert!(e.contains("checkpoint.bin") && e.contains("magic"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&whole_dir);
+}
+
+#[test]
+fn mixing_reaches_the_seeds_densest_case_without_overlap() {
+    let scenario = presets::preset("solid-fraction-50").unwrap();
+    let plan = Plan::new(&scenario).unwrap();
+    let (particles, report) = mixing::mix(&scenario, &plan).unwrap();
+    let reached: f64 = report.volume_fractions.iter().sum();
+    assert!((reached - 0.5).abs() < 0.005, "solid volume fraction {reached}");
+    println!(
+        "{} grains: {} by random sequential addition, {} pushed apart in {} sweeps",
+        report.grains.iter().sum::<usize>(),
+        report.placed_directly,
+        report.placed_by_relaxation,
+        report.relaxation_sweeps
+    );
+    // Checked here pair by pair, not through the placement's own grid.
+    let domain = mixing::domain(&scenario, &plan).unwrap();
+    let grains: Vec<usize> = (0..particles.len()).filter(|&i| particles.species()[i] != mixing::FLUID).collect();
+    let (x, r) = (particles.positions(), particles.radii());
+    for (k, &i) in grains.iter().enumerate() {
+        for &j in &grains[k + 1..] {
+            let overlap = r[i] + r[j] - domain.minimum_image(x[i] - x[j]).length();
+            assert!(overlap <= 1e-3 * r[i].min(r[j]) * 2.0, "grains {i} and {j} overlap by {overlap}");
+        }
+    }
+
+    // Beyond what spheres can be packed to by placement, a clear error with what was reached.
+    let mut dense = scenario.clone();
+    dense.solids[0].volume_fraction = 0.31;
+    dense.solids[1].volume_fraction = 0.31;
+    dense.solids[1].diameter = dense.solids[0].diameter;
+    match Plan::new(&dense).and_then(|plan| mixing::mix(&dense, &plan)) {
+        Ok((_, report)) => panic!("62 % of equal spheres placed: {report:?}"),
+        Err(e) => assert!(e.to_string().contains("reached"), "{e}"),
+    }
 }
