@@ -41,7 +41,8 @@ pub fn append_dump_frame(
         hi.z
     );
     for i in rows {
-        let (x, v) = (particles.positions()[i], particles.velocities()[i]);
+        // Positions are wrapped into the box only at neighbour rebuilds; readers expect them in.
+        let (x, v) = (domain.wrap(particles.positions()[i]), particles.velocities()[i]);
         text += &format!(
             "{} {} {:.6} {:.6} {:.6} {:.6} {:.6} {:.6} {:.6}\n",
             particles.ids()[i] + 1,
