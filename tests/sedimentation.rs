@@ -264,3 +264,37 @@ fn mixing_reaches_the_seeds_densest_case_without_overlap() {
         Err(e) => assert!(e.to_string().contains("reached"), "{e}"),
     }
 }
+
+#[test]
+fn mixing_spreads_every_species_evenly_through_the_column() {
+    for name in ["default", "solid-fraction-20"] {
+        let scenario = presets::preset(name).unwrap();
+        let plan = Plan::new(&scenario).unwrap();
+        let (particles, _) = mixing::mix(&scenario, &plan).unwrap();
+        let height = plan.edges[2];
+        for k in 0..scenario.solids.len() {
+            let z: Vec<f64> = (0..particles.len())
+                .filter(|&i| particles.species()[i].index() == k + 1)
+                .map(|i| particles.positions()[i].z)
+                .collect();
+            let centroid = z.iter().sum::<f64>() / z.len() as f64;
+            // Uniform sampling of ~30-170 grains would scatter this by 1-2 DPD units (1σ).
+            assert!(
+                (centroid - 0.5 * height).abs() < 0.01 * height,
+                "{name} species {k}: centroid {centroid} of {height}"
+            );
+            // Each fifth of the column holds a fifth of the species' grains, within one grain.
+            for layer in 0..5 {
+                let inside = z
+                    .iter()
+                    .filter(|&&h| h >= layer as f64 * height / 5.0 && h < (layer + 1) as f64 * height / 5.0)
+                    .count();
+                assert!(
+                    (inside as f64 - z.len() as f64 / 5.0).abs() <= 1.0 + 0.05 * z.len() as f64,
+                    "{name} species {k} layer {layer}: {inside} of {}",
+                    z.len()
+                );
+            }
+        }
+    }
+}

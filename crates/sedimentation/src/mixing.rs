@@ -1,7 +1,12 @@
 //! Stage 1, mixing: grains drawn from each species' size distribution, placed at random without
 //! overlap through the column, and fluid filling the rest outside the grains' exclusion zones.
 //!
-//! Placement is random sequential addition (largest grains first, a grid for the overlap test).
+//! Placement is random sequential addition (largest grains first, a grid for the overlap test),
+//! stratified in height: the grains of each species are dealt, in random order, one to each of
+//! as many equal slices of the column, and a grain's first tries stay in its slice. Each
+//! species then fills the column evenly from the start; plain uniform sampling leaves the
+//! centroid of a few dozen grains several grain diameters off the middle (one seed put the Al
+//! 4 DPD units above the HDPE), which a suspension too dense to settle keeps to the end.
 //! Random sequential addition jams near ϕ ≈ 0.38 for equal spheres; grains it cannot place are
 //! put where they overlap least and a push-apart relaxation (each overlapping pair moved apart
 //! along its line of centres, sweep after sweep) removes the overlaps, which reaches the seed's
@@ -249,19 +254,29 @@ pub fn place_grains(
         });
         worst
     };
-    let random_centre = |rng: &mut Xoshiro256PlusPlus, r: f64| {
+    let slices = height_slices(grains, rng);
+    // A random centre; its height within `slice` (k of n equal slices) if given.
+    let random_centre = |rng: &mut Xoshiro256PlusPlus, r: f64, slice: Option<(usize, usize)>| {
         Vec3::from_array([0, 1, 2].map(|a| {
             let (lo, hi) = centre_range(domain, a, r, clearance);
+            let (lo, hi) = match slice {
+                Some((k, n)) if a == 2 => {
+                    (lo + (hi - lo) * k as f64 / n as f64, lo + (hi - lo) * (k + 1) as f64 / n as f64)
+                }
+                _ => (lo, hi),
+            };
             lo + (hi - lo) * rng.random::<f64>()
         }))
     };
     let (mut direct, mut overlapping) = (0, 0);
     const TRIES: usize = 2000;
+    /// Tries kept inside the grain's own height slice before the whole column is open to it.
+    const SLICE_TRIES: usize = 200;
     for &g in &order {
         let r = grains[g].radius;
         let mut best = (f64::INFINITY, Vec3::ZERO);
-        for _ in 0..TRIES {
-            let x = random_centre(rng, r);
+        for attempt in 0..TRIES {
+            let x = random_centre(rng, r, (attempt < SLICE_TRIES).then_some(slices[g]));
             let overlap = overlap_with(x, r, &centres, &grid);
             if overlap < best.0 {
                 best = (overlap, x);
@@ -287,6 +302,28 @@ pub fn place_grains(
         return Err(SedimentationError::Placement { reached, target, overlap: max_overlap });
     }
     Ok(Placement { centres, direct, relaxed: overlapping, sweeps, max_overlap })
+}
+
+/// For each grain, its height slice (k, n): the n grains of a species take the slices 0..n in
+/// random order.
+fn height_slices(grains: &[Grain], rng: &mut Xoshiro256PlusPlus) -> Vec<(usize, usize)> {
+    let mut slices = vec![(0, 1); grains.len()];
+    let mut species: Vec<Species> = grains.iter().map(|g| g.species).collect();
+    species.sort_by_key(|s| s.0);
+    species.dedup();
+    for s in species {
+        let members: Vec<usize> = (0..grains.len()).filter(|&i| grains[i].species == s).collect();
+        let n = members.len();
+        let mut ranks: Vec<usize> = (0..n).collect();
+        // Fisher-Yates with the placement's own generator (deterministic per seed).
+        for k in (1..n).rev() {
+            ranks.swap(k, rng.random_range(0..=k));
+        }
+        for (m, &i) in members.iter().enumerate() {
+            slices[i] = (ranks[m], n);
+        }
+    }
+    slices
 }
 
 /// Moves overlapping grains apart until no pair overlaps by more than 10⁻⁴ of its smaller
