@@ -10,12 +10,13 @@ use coupling::mean_force::{MeanForceCorrection, MeanForceTable};
 use coupling::solid_fluid::{Repulsion, SolidFluidKernel};
 use dpd_core::dpd::{DpdKernel, DpdPair};
 use dpd_core::error::require_positive;
-use dpd_core::{init, Domain, PairField, ParticleInit, Particles, Species, Vec3};
+use dpd_core::{Domain, PairField, ParticleInit, Particles, Species, Vec3};
 use integrator::observables::BlockAverage;
 use integrator::Simulation;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::mixing::{fill_fluid_outside, FLUID};
 use crate::units::FluidPlan;
 
 /// Mass of a held grain, in fluid masses: it moves by less than 10⁻⁹ over a measurement.
@@ -112,7 +113,7 @@ fn measure_one(
     correction: Option<&MeanForceTable>,
     seed: u64,
 ) -> Result<MeanForcePoint> {
-    let (fluid, solids) = (Species(0), [Species(1), Species(2)]);
+    let solids = [Species(1), Species(2)];
     let [g1, g2] = setup.grains;
     let cutoffs = [coupling::fits::cutoff(g1.radius)?, coupling::fits::cutoff(g2.radius)?];
     let distance = g1.radius + g2.radius + gap;
@@ -125,21 +126,16 @@ fn measure_one(
     let centre = 0.5 * domain.lengths();
     let centres = [centre - 0.5 * distance * Vec3::X, centre + 0.5 * distance * Vec3::X];
     let f = &setup.fluid;
-    let bulk = init::random_fluid(&domain, f.density, f.kt, seed)?;
     let mut particles = Particles::new(3)?;
     for (k, g) in setup.grains.iter().enumerate() {
         particles.push(ParticleInit::new(solids[k], centres[k]).radius(g.radius).mass(HELD_MASS).inertia(0.0))?;
     }
-    for (x, v) in bulk.positions().iter().zip(bulk.velocities()) {
-        if (0..2).all(|k| domain.minimum_image(*x - centres[k]).length() >= cutoffs[k]) {
-            particles.push(ParticleInit::new(fluid, *x).velocity(*v))?;
-        }
-    }
-    let mut coupling = SolidFluidKernel::new(3, f.density, f.kt, f.gamma)?.with_fluid(fluid)?.allow_below_minimum();
+    fill_fluid_outside(&mut particles, &domain, &centres, &cutoffs, f.density, f.kt, seed)?;
+    let mut coupling = SolidFluidKernel::new(3, f.density, f.kt, f.gamma)?.with_fluid(FLUID)?.allow_below_minimum();
     for (k, g) in setup.grains.iter().enumerate() {
         coupling = coupling.with_solid(solids[k], g.radius, g.radius, Repulsion::Value(g.repulsion))?;
     }
-    let dpd = DpdKernel::new(3, f.kt)?.with_pair(fluid, fluid, DpdPair::new(f.repulsion, f.gamma, 1.0)?)?;
+    let dpd = DpdKernel::new(3, f.kt)?.with_pair(FLUID, FLUID, DpdPair::new(f.repulsion, f.gamma, 1.0)?)?;
     let mut builder = Simulation::builder(particles, domain)
         .time_step_at_most(0.02)
         .seed(seed)

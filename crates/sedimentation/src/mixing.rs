@@ -375,13 +375,41 @@ fn push_apart(
     (sweeps, worst)
 }
 
+/// Adds to `particles` a random fluid (species [`FLUID`], number density `density`, Maxwell
+/// velocities at `kt`, drawn from `seed`) filling `domain` outside the sphere of radius
+/// `cutoffs[k]` around every `centres[k]` (the grains' solid-fluid cutoffs); returns how many.
+pub fn fill_fluid_outside(
+    particles: &mut Particles,
+    domain: &Domain,
+    centres: &[Vec3],
+    cutoffs: &[f64],
+    density: f64,
+    kt: f64,
+    seed: u64,
+) -> Result<usize> {
+    let reach = cutoffs.iter().copied().fold(0.0, f64::max);
+    let mut grid = Grid::new(domain, reach.max(f64::MIN_POSITIVE));
+    centres.iter().enumerate().for_each(|(i, x)| grid.insert(*x, i));
+    let fluid = init::random_fluid(domain, density, kt, seed)?;
+    let mut added = 0;
+    for (x, v) in fluid.positions().iter().zip(fluid.velocities()) {
+        let mut free = true;
+        grid.for_near(*x, |m| free &= domain.minimum_image(*x - centres[m]).length() >= cutoffs[m]);
+        if free {
+            particles.push(ParticleInit::new(FLUID, *x).velocity(*v))?;
+            added += 1;
+        }
+    }
+    Ok(added)
+}
+
 /// Stage 1: the grains (ids 0..n_grains, at rest) and the fluid outside every grain's
 /// solid-fluid cutoff, at density ρ and temperature k_BT.
 pub fn mix(scenario: &Scenario, plan: &Plan) -> Result<(Particles, MixingReport)> {
     let domain = domain(scenario, plan)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(scenario.seed);
     let grains = draw_grains(scenario, plan, &mut rng)?;
-    let placement = place_grains(&grains, &domain, crate::model::wall_clearance(plan), &mut rng)?;
+    let placement = place_grains(&grains, &domain, crate::model::wall_clearance(plan)?, &mut rng)?;
     let centres = &placement.centres;
     let species_count = scenario.solids.len() as u16 + 2; // fluid, solids, wall
     let mut particles = Particles::new(species_count)?;
@@ -395,22 +423,17 @@ pub fn mix(scenario: &Scenario, plan: &Plan) -> Result<(Particles, MixingReport)
         let mass = plan.solids[k].mass_density * sphere_volume(g.radius);
         particles.push(ParticleInit::new(g.species, *x).radius(g.radius).mass(mass))?;
     }
-    let cutoff = |r: f64| coupling::fits::CUTOFF_SLOPE * r + coupling::fits::CUTOFF_OFFSET;
-    let reach = grains.iter().map(|g| cutoff(g.radius)).fold(0.0, f64::max);
-    let mut grid = Grid::new(&domain, reach);
-    centres.iter().enumerate().for_each(|(i, x)| grid.insert(*x, i));
-    let fluid = init::random_fluid(&domain, plan.fluid.density, plan.fluid.kt, rng.random())?;
-    let mut fluid_particles = 0;
-    for (x, v) in fluid.positions().iter().zip(fluid.velocities()) {
-        let mut free = true;
-        grid.for_near(*x, |m| {
-            free &= domain.minimum_image(*x - centres[m]).length() >= cutoff(grains[m].radius);
-        });
-        if free {
-            particles.push(ParticleInit::new(FLUID, *x).velocity(*v))?;
-            fluid_particles += 1;
-        }
-    }
+    let cutoffs =
+        grains.iter().map(|g| coupling::fits::cutoff(g.radius)).collect::<std::result::Result<Vec<f64>, _>>()?;
+    let fluid_particles = fill_fluid_outside(
+        &mut particles,
+        &domain,
+        centres,
+        &cutoffs,
+        plan.fluid.density,
+        plan.fluid.kt,
+        rng.random(),
+    )?;
     Ok((
         particles,
         MixingReport {

@@ -74,9 +74,9 @@ pub fn dem_kernel(scenario: &Scenario, plan: &Plan) -> Result<DemKernel> {
 /// side only and press it onto the wall with about the fluid's pressure times the cut area
 /// (hundreds of times its weight for the seed's grains), and chains of grains would hang
 /// from the ceiling.
-pub fn wall_clearance(plan: &Plan) -> f64 {
+pub fn wall_clearance(plan: &Plan) -> Result<f64> {
     let r_max = plan.solids.iter().map(|s| s.radius_range.1).fold(0.0, f64::max);
-    coupling::fits::CUTOFF_SLOPE * r_max + coupling::fits::CUTOFF_OFFSET - r_max
+    crate::calibration::shell(r_max)
 }
 
 /// The planes bounding the grains, `clearance` inside the box's faces: floor and ceiling, and
@@ -131,7 +131,7 @@ pub fn simulation(
     let dem = dem_kernel(scenario, plan)?.with_max_initial_overlap(allowed_overlap)?;
     let wall = wall_species(scenario);
     let grains = solids(scenario);
-    let clearance = if stage == Stage::Dry { 0.0 } else { wall_clearance(plan) };
+    let clearance = if stage == Stage::Dry { 0.0 } else { wall_clearance(plan)? };
     let walls = PlaneWalls::new(dem.clone(), wall, planes(scenario, &domain, clearance)?)?
         .with_max_initial_overlap(allowed_overlap)?;
     let mut builder = Simulation::builder(particles, domain)

@@ -249,7 +249,8 @@ fn settled_fraction(p: &Particles, domain: &Domain, floor: f64) -> f64 {
     settled.iter().filter(|&&s| s).count() as f64 / grains.len() as f64
 }
 
-fn record(sim: &Simulation, species: usize, plan: &Plan) -> Record {
+/// The settling record of `sim` now; `floor` is the height of the grains' floor.
+fn record(sim: &Simulation, species: usize, time_unit: f64, floor: f64) -> Record {
     let p = sim.particles();
     let mut heights = vec![Vec::new(); species];
     let mut vz = vec![0.0; species];
@@ -273,8 +274,8 @@ fn record(sim: &Simulation, species: usize, plan: &Plan) -> Record {
     Record {
         step: sim.step(),
         time: sim.time(),
-        time_s: sim.time() * plan.units.time,
-        settled_fraction: settled_fraction(p, sim.domain(), model::wall_clearance(plan)),
+        time_s: sim.time() * time_unit,
+        settled_fraction: settled_fraction(p, sim.domain(), floor),
         fluid_temperature: fluid_temperature(p),
         centroid,
         mean_vz: vz,
@@ -391,8 +392,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
     // Stage 2.
     let mut sim = rebuild(scenario, &plan, &ckpt.mean_force, &ckpt.state, &domain, Stage::Settle)?;
     let dt = sim.scheme().dt();
+    let floor = model::wall_clearance(&plan)?;
     if ckpt.records.is_empty() {
-        ckpt.records.push(record(&sim, names.len(), &plan));
+        ckpt.records.push(record(&sim, names.len(), plan.units.time, floor));
     }
     let first_step = ckpt.records[0].step;
     let max_steps = (scenario.stop.max_time / plan.units.time / dt).ceil() as u64;
@@ -421,7 +423,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
         sim.run(target - step)?;
         let step = sim.step();
         if step % o.record_every == 0 {
-            let r = record(&sim, names.len(), &plan);
+            let r = record(&sim, names.len(), plan.units.time, floor);
             observer.progress(&Progress {
                 stage: "settle",
                 step: step - first_step,
