@@ -1,10 +1,11 @@
-//! Property tests of the mean-force correction: Newton's third law, central, zero at and beyond
-//! its range, F = −dU/dr, the table's opposite at its own radii, Derjaguin scaling for other
+//! Property tests of the mean-force correction (the shared checks of `testkit`: Newton's third
+//! law, central, zero beyond its range and continuous at it, rotation invariance), F = −dU/dr, the table's opposite at its own radii, Derjaguin scaling for other
 //! radii, and the typed errors of the table.
 
 use coupling::mean_force::{MeanForceCorrection, MeanForceTable};
 use dpd_core::{Pair, PairKernel, PairResult, Site, Species, Vec3};
 use proptest::prelude::*;
+use testkit::{check_pair, Claims, PairSpace, Separation};
 
 /// A depletion-like table: attraction at contact, a repulsive bump, zero at gap 1.8 (the shape
 /// measured for two HDPE grains of r_S = 1.2 in the seed's ethanol, docs/physics.md).
@@ -26,6 +27,17 @@ fn pair(r: Vec3, r_i: f64, r_j: f64) -> Pair {
     Pair { r, dist: r.length(), v: Vec3::ZERO, i: site(3, 1, r_i), j: site(8, 2, r_j) }
 }
 
+/// Grains of species 1 and 2 (radii 1-1.5), from overlapping to beyond the table's range.
+fn pairs() -> BoxedStrategy<Pair> {
+    let (a, b) = (Species(1), Species(2));
+    PairSpace::new(3)
+        .species(&[a, b], &[a, b])
+        .radius(a, 1.0, 1.5)
+        .radius(b, 1.0, 1.5)
+        .separation(Separation::Surfaces(-0.2, 2.5))
+        .strategy()
+}
+
 fn direction() -> impl Strategy<Value = Vec3> {
     (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)
         .prop_map(|(x, y, z)| Vec3::new(x, y, z))
@@ -36,18 +48,11 @@ fn direction() -> impl Strategy<Value = Vec3> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
+    /// The shared checks: third law (species exchanged too), angular momentum, central,
+    /// cutoff (zero beyond R_i + R_j + range, vanishing at it), rotation, storage independence.
     #[test]
-    fn third_law_and_central(dir in direction(), gap in -0.2..2.0f64, r_i in 1.0..1.5f64, r_j in 1.0..1.5f64) {
-        let k = kernel();
-        let r = dir * (r_i + r_j + gap);
-        let ij = k.evaluate(&pair(r, r_i, r_j), &mut ());
-        let mut swapped = pair(r, r_i, r_j).swapped();
-        swapped.i.species = Species(2);
-        swapped.j.species = Species(1);
-        let ji = k.evaluate(&swapped, &mut ());
-        prop_assert!((ij.force + ji.force).length() <= 1e-12 * (1.0 + ij.force.length()));
-        prop_assert!(ij.force.cross(r).length() <= 1e-9 * (1.0 + ij.force.length() * r.length()));
-        prop_assert_eq!((ij.torque_i, ij.torque_j), (Vec3::ZERO, Vec3::ZERO));
+    fn the_correction_passes_the_pair_checks(p in pairs()) {
+        check_pair(&kernel(), &p, &(), &Claims::central())?;
     }
 
     #[test]

@@ -1,11 +1,14 @@
-//! Property tests of the solid-fluid kernel: Newton's third law, central (no torque on the
-//! solid), zero at and beyond the grain's own cutoff, F^C = −dU/dr, dissipation ≤ 0, and the
-//! typed errors of its constructor and check.
+//! Property tests of the solid-fluid kernel, through the shared checks of `testkit`: Newton's
+//! third law, central (no torque on the solid), zero at and beyond the grain's own cutoff and
+//! continuous at it, F^C = -dU/dr, rotation invariance, dissipation >= 0, the random force's
+//! symmetry and variance; and the typed errors of its constructor and check.
 
 use coupling::fits;
 use coupling::solid_fluid::{Repulsion, SolidFluidKernel};
-use dpd_core::{Domain, Pair, PairKernel, PairResult, Site, Species, StepContext, Vec3};
+use dpd_core::{Domain, Pair, PairKernel, Site, Species, StepContext, Vec3};
 use proptest::prelude::*;
+use testkit::noise::{noise_statistics, noise_symmetry, NoiseRun};
+use testkit::{check_pair, Claims, PairSpace, Separation};
 
 fn kernel(a: f64, kt: f64) -> SolidFluidKernel {
     let mut k = SolidFluidKernel::new(2, 3.0, kt, 4.5)
@@ -19,67 +22,54 @@ fn kernel(a: f64, kt: f64) -> SolidFluidKernel {
     k
 }
 
-fn site(index: usize, id: u32, species: u16, radius: f64) -> Site {
-    Site { index, id, species: Species(species), mass: 1.0, radius, angular_velocity: Vec3::ZERO }
-}
-
-fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
-    (-range..range, -range..range, -range..range).prop_map(|(x, y, z)| Vec3::new(x, y, z))
-}
-
-/// Solid i (radius r_s) and fluid j at r.
-fn pair(r: Vec3, v: Vec3, r_s: f64) -> Pair {
-    Pair { r, dist: r.length(), v, i: site(0, 5, 1, r_s), j: site(1, 17, 0, 0.0) }
+/// A grain of species 1 (radius 2-4.5) and a fluid particle, either one as i, from touching to
+/// well beyond the largest grain's cutoff (Eq. 20: 5.99).
+fn pairs() -> BoxedStrategy<Pair> {
+    let (fluid, solid) = (Species(0), Species(1));
+    let grain_first = PairSpace::new(2).species(&[solid], &[fluid]);
+    let fluid_first = PairSpace::new(2).species(&[fluid], &[solid]);
+    let shape = |space: PairSpace| {
+        space.radius(solid, 2.0, 4.5).mass(solid, 30.0, 400.0).separation(Separation::Centres(0.01, 8.0)).speed(3.0)
+    };
+    prop_oneof![shape(grain_first).strategy(), shape(fluid_first).strategy()].boxed()
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
     #[test]
-    fn third_law_and_central(a in 800.0..1.0e5f64, r_s in 2.0..4.5f64, r in vec3(7.0), v in vec3(3.0)) {
-        prop_assume!(r.length() > 1e-3);
-        let k = kernel(a, 1.0);
-        let ij = k.evaluate(&pair(r, v, r_s), &mut ());
-        let ji = k.evaluate(&pair(r, v, r_s).swapped(), &mut ());
-        prop_assert!((ij.force + ji.force).length() <= 1e-12 * (1.0 + ij.force.length()));
-        // Central: along r, so no torque on the solid about its centre, and none reported.
-        prop_assert!(ij.force.cross(r).length() <= 1e-9 * (1.0 + ij.force.length() * r.length()));
-        prop_assert_eq!(ij.torque_i, Vec3::ZERO);
-        prop_assert_eq!(ij.torque_j, Vec3::ZERO);
-    }
-
-    #[test]
-    fn zero_at_and_beyond_the_grains_cutoff(a in 800.0..1.0e5f64, r_s in 2.0..4.5f64, dir in vec3(1.0), extra in 0.0..3.0f64, v in vec3(3.0)) {
-        prop_assume!(dir.length() > 0.1);
-        let r_cut = fits::cutoff(r_s).unwrap();
-        let k = kernel(a, 1.0);
-        let res = k.evaluate(&pair(dir.normalize() * (r_cut + extra), v, r_s), &mut ());
-        prop_assert_eq!(res, PairResult::default());
+    fn the_kernel_passes_the_pair_checks(a in 800.0..1.0e5f64, kt in 0.0..2.0f64, p in pairs()) {
+        check_pair(&kernel(a, kt), &p, &(), &Claims::central())?;
         // The radius-dependent cutoff the adapter applies is Eq. 20 per grain.
-        prop_assert!((k.radius_cutoff().unwrap().distance(r_s, 0.0) - r_cut).abs() < 1e-12);
+        let r_s = p.i.radius.max(p.j.radius);
+        prop_assert!((testkit::pair::effective_cutoff(&kernel(a, kt), &p).unwrap() - fits::cutoff(r_s).unwrap()).abs() < 1e-12);
     }
 
     #[test]
-    fn conservative_force_is_minus_the_energy_gradient(a in 800.0..1.0e5f64, r_s in 2.0..4.5f64, frac in 0.05..0.95f64) {
-        let k = kernel(a, 0.0); // no noise
-        let r_cut = fits::cutoff(r_s).unwrap();
-        let d = frac * r_cut;
-        let energy = |d: f64| k.evaluate(&pair(Vec3::new(d, 0.0, 0.0), Vec3::ZERO, r_s), &mut ()).energy;
-        let h = 1e-6;
-        let gradient = (energy(d + h) - energy(d - h)) / (2.0 * h);
-        let f = k.evaluate(&pair(Vec3::new(d, 0.0, 0.0), Vec3::ZERO, r_s), &mut ()).force.x;
-        prop_assert!((f + gradient).abs() <= 1e-6 * a, "F {f} vs -dU/dr {}", -gradient);
+    fn without_noise_the_force_is_the_energy_gradient(a in 800.0..1.0e5f64, p in pairs()) {
+        check_pair(&kernel(a, 0.0), &p, &(), &Claims::central_potential())?;
     }
+}
 
-    #[test]
-    fn dissipative_part_never_adds_energy(r_s in 2.0..4.5f64, r in vec3(6.0), v in vec3(3.0)) {
-        prop_assume!(r.length() > 1e-3);
-        // k_BT = 0: no random part; a = 0 would be rejected, so subtract the conservative part.
-        let k = kernel(1000.0, 0.0);
-        let moving = k.evaluate(&pair(r, v, r_s), &mut ()).force;
-        let still = k.evaluate(&pair(r, Vec3::ZERO, r_s), &mut ()).force;
-        prop_assert!((moving - still).dot(v) <= 1e-12);
-    }
+/// The random force: symmetric, variance sigma^2 w_R^2 / dt with sigma^2 = 2 gamma k_BT and
+/// w_R = 1 - r / r_cut(r_S), uncorrelated in time and between pairs.
+#[test]
+fn the_random_force_has_the_fluctuation_dissipation_variance() {
+    let (kt, gamma, r_s, r) = (1.0, 4.5, 3.0, 3.4);
+    let mut k = kernel(1000.0, kt);
+    let site = |id, species, radius| Site {
+        index: 0,
+        id,
+        species: Species(species),
+        mass: 1.0,
+        radius,
+        angular_velocity: Vec3::ZERO,
+    };
+    let p = Pair { r: Vec3::new(0.0, r, 0.0), dist: r, v: Vec3::ZERO, i: site(9, 1, r_s), j: site(2, 0, 0.0) };
+    let run = NoiseRun { dt: 0.002, ..NoiseRun::default() };
+    noise_symmetry(&mut k, &p, &run).unwrap();
+    let w = 1.0 - r / fits::cutoff(r_s).unwrap();
+    noise_statistics(&mut k, &p, &run, 2.0 * gamma * kt * w * w / run.dt).unwrap();
 }
 
 #[test]

@@ -2,7 +2,9 @@
 //! spring-dashpot with history and Coulomb truncation, torques from each sphere's lever arm.
 
 use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
-use dpd_core::{Pair, PairKernel, PairResult, Particles, RadiusCutoff, Species, StepContext, TimeStepLimit, Vec3};
+use dpd_core::{
+    Pair, PairKernel, PairResult, Particles, Quat, RadiusCutoff, Species, StepContext, TimeStepLimit, Vec3,
+};
 
 use crate::law::ContactLaw;
 use crate::spring_dashpot::{collision_time, effective_mass, sphere_mass};
@@ -496,6 +498,16 @@ impl PairKernel for DemKernel {
             return Err(CoreError::TimeStepTooLarge { dt: ctx.dt, limit, context });
         }
         self.check_overlaps(particles, ctx)
+    }
+
+    /// ξ is the lower-id particle's displacement relative to the other's: seen from the
+    /// other particle it is reversed.
+    fn mirror_history(&self, history: &ContactHistory) -> ContactHistory {
+        ContactHistory { displacement: -history.displacement, ..*history }
+    }
+
+    fn rotate_history(&self, history: &ContactHistory, rotation: Quat) -> ContactHistory {
+        ContactHistory { displacement: rotation * history.displacement, ..*history }
     }
 
     #[inline]

@@ -1,11 +1,13 @@
 //! Property tests of the DEM contact law over random pairs, velocities, spins, radii, masses,
-//! histories and parameters: Newton's third law with the history's orientation, angular
-//! momentum, the Coulomb limit, rotation invariance, and no force without contact.
+//! histories and parameters, through the shared checks of `testkit`: Newton's third law with the
+//! history's orientation, angular momentum, the Coulomb bound, rotation invariance, cutoff,
+//! dissipation >= 0, the elastic energy's gradient; and the law's own details (the Coulomb limit
+//! of the stored spring, no force without contact).
 
 use dem_contact::{ContactHistory, ContactLaw, ContactTiming, DemKernel};
 use dpd_core::{Domain, Pair, PairKernel, PairResult, Site, Species, StepContext, Vec3};
-use glam::DQuat;
 use proptest::prelude::*;
+use testkit::{check_pair, strategy, Claims};
 
 fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
     (-range..range, -range..range, -range..range).prop_map(|(x, y, z)| Vec3::new(x, y, z))
@@ -61,7 +63,13 @@ fn case(timing: ContactTiming) -> impl Strategy<Value = Case> {
                 kernel: kernel(k_n, e, mu, timing, dt),
                 dt,
                 pair: Pair { r: dist * n, dist, v, i: site(0, 3, si, mi, ri, wi), j: site(1, 8, sj, mj, rj, wj) },
-                history: ContactHistory { displacement: xi, previous_approach: previous, previous_normal_force: force },
+                // A spring left by the previous step lies in its tangent plane (near this one's):
+                // a spring along the normal has no tangent direction to turn into.
+                history: ContactHistory {
+                    displacement: xi - xi.dot(n) * n,
+                    previous_approach: previous,
+                    previous_normal_force: force,
+                },
             }
         },
     )
@@ -71,40 +79,32 @@ fn timing() -> impl Strategy<Value = ContactTiming> {
     prop_oneof![Just(ContactTiming::WithinStep), Just(ContactTiming::StepPoints)]
 }
 
-fn close(a: Vec3, b: Vec3, scale: f64) -> bool {
-    (a - b).length() <= 1e-12 * scale.max(1e-300) + 1e-300
-}
-
-fn scale(res: &PairResult) -> f64 {
-    res.force.length() + res.torque_i.length() + res.torque_j.length() + 1.0
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
-    /// Seen from j (i and j swapped, ξ reversed: it is stored from the lower id), the force is
-    /// the opposite, the torques are exchanged and the new history is the reversed one.
+    /// Third law (ξ reversed when seen from j), angular momentum, cutoff, rotation, storage
+    /// independence and the Coulomb bound, over two successive evaluations where the history
+    /// matters. (Dissipation is checked below: a stored spring may release its energy.)
     #[test]
-    fn third_law_with_the_history_reversed(c in timing().prop_flat_map(case)) {
-        let mut h_ij = c.history;
-        let mut h_ji = ContactHistory { displacement: -c.history.displacement, ..c.history };
-        let ij = c.kernel.evaluate(&c.pair, &mut h_ij);
-        let ji = c.kernel.evaluate(&c.pair.swapped(), &mut h_ji);
-        let s = scale(&ij);
-        prop_assert!(close(ji.force, -ij.force, s), "{:?} vs {:?}", ij, ji);
-        prop_assert!(close(ji.torque_i, ij.torque_j, s) && close(ji.torque_j, ij.torque_i, s));
-        prop_assert!(close(h_ji.displacement, -h_ij.displacement, h_ij.displacement.length() + 1e-9));
-        prop_assert_eq!(ij.energy, ji.energy);
+    fn the_contact_passes_the_pair_checks(c in timing().prop_flat_map(case)) {
+        let mu = c.kernel.law(c.pair.i.species, c.pair.j.species).unwrap().friction();
+        check_pair(&c.kernel, &c.pair, &c.history, &Claims { friction: Some(mu), dissipative: false, ..Claims::default() })?;
     }
 
-    /// Σ r × F + T_i + T_j = 0: the lever arms meet at one contact point.
+    /// A fresh contact at the step points: the dashpots and the sliding friction do no positive
+    /// work on the relative motion, spins included. (Within the step the spring acts over the
+    /// part of the step in contact, which depends on the velocity, so the split into a part at
+    /// rest and a velocity-dependent part does not apply.)
     #[test]
-    fn angular_momentum_is_conserved(c in timing().prop_flat_map(case), origin in vec3(50.0)) {
-        let mut h = c.history;
-        let res = c.kernel.evaluate(&c.pair, &mut h);
-        let (xi, xj) = (origin, origin - c.pair.r);
-        let rate = xi.cross(res.force) + xj.cross(-res.force) + res.torque_i + res.torque_j;
-        prop_assert!(rate.length() <= 1e-10 * (1.0 + res.force.length() * (origin.length() + c.pair.dist)), "{rate}");
+    fn a_fresh_contact_dissipates(c in case(ContactTiming::StepPoints)) {
+        testkit::pair::dissipation(&c.kernel, &c.pair, &ContactHistory::default())?;
+    }
+
+    /// At rest and at the step points (no dashpot estimate), a fresh contact's force is −∇ of
+    /// its elastic energy ½ k_n δ².
+    #[test]
+    fn at_rest_the_force_is_the_elastic_energy_gradient(c in case(ContactTiming::StepPoints)) {
+        testkit::pair::potential(&c.kernel, &c.pair, &ContactHistory::default())?;
     }
 
     /// |F_t| ≤ μ |F_n| always, and the tangential force is tangential.
@@ -119,25 +119,10 @@ proptest! {
         prop_assert!(h.displacement.dot(parts.normal).abs() <= 1e-9 * (1.0 + h.displacement.length()));
     }
 
-    /// Rotating the whole pair (positions, velocities, spins, history) rotates the result.
-    /// (Translation invariance is structural: the kernel only sees r = x_i − x_j.)
+    /// Any rotation of the pair, its spins and its spring turns the forces and torques alike.
     #[test]
-    fn invariant_under_rotation(c in timing().prop_flat_map(case), axis in unit(), angle in 0.0..6.3f64) {
-        let q = DQuat::from_axis_angle(axis, angle);
-        let mut h = c.history;
-        let res = c.kernel.evaluate(&c.pair, &mut h);
-        let mut p = c.pair;
-        p.r = q * p.r;
-        p.v = q * p.v;
-        p.i.angular_velocity = q * p.i.angular_velocity;
-        p.j.angular_velocity = q * p.j.angular_velocity;
-        let mut h_rot = ContactHistory { displacement: q * c.history.displacement, ..c.history };
-        let rot = c.kernel.evaluate(&p, &mut h_rot);
-        let s = 1e3 * scale(&res);
-        prop_assert!(close(rot.force, q * res.force, s), "{} vs {}", rot.force, q * res.force);
-        prop_assert!(close(rot.torque_i, q * res.torque_i, s) && close(rot.torque_j, q * res.torque_j, s));
-        prop_assert!(close(h_rot.displacement, q * h.displacement, 1e3 * (h.displacement.length() + 1e-9)));
-        prop_assert!((rot.energy - res.energy).abs() <= 1e-9 * (1.0 + res.energy));
+    fn invariant_under_rotation(c in timing().prop_flat_map(case), q in strategy::rotation()) {
+        testkit::pair::rotation_invariance(&c.kernel, &c.pair, &c.history, q)?;
     }
 
     /// Pairs that do not touch feel nothing and keep no spring: at the step points any δ ≤ 0;

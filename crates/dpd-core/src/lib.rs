@@ -32,6 +32,9 @@ pub mod wall;
 /// The library's vector type (re-exported so a math-library change does not ripple to users).
 pub use glam::DVec3 as Vec3;
 
+/// The library's rotation type (a unit quaternion, double precision).
+pub use glam::DQuat as Quat;
+
 pub use body::{BalancedForce, Gravity, PoiseuilleForce};
 pub use domain::{Boundary, Domain, Reflection};
 pub use error::{CoreError, Result};

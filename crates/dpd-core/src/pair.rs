@@ -119,6 +119,9 @@ impl PairResult {
 ///     fn species_count(&self) -> u16 { 1 }
 ///     fn cutoff(&self, _: Species, _: Species) -> Option<f64> { Some(self.rc) }
 ///     fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
+///         if pair.dist >= self.rc {
+///             return PairResult::default(); // nothing beyond the cutoff
+///         }
 ///         let magnitude = self.k * (1.0 - pair.dist / self.rc);
 ///         PairResult {
 ///             force: magnitude * pair.r / pair.dist,
@@ -163,7 +166,25 @@ pub trait PairKernel: Send + Sync + 'static {
         Ok(())
     }
 
-    /// The interaction of one pair closer than its cutoff. `history` holds the pair's state
+    /// The pair's history as seen from the other particle (i and j exchanged). The default,
+    /// the history unchanged, is right for state without a direction (scalars, `()`); a law
+    /// keeping a vector oriented from i to j returns it reversed. The third-law check of the
+    /// `testkit` crate evaluates the swapped pair with this history.
+    fn mirror_history(&self, history: &Self::History) -> Self::History {
+        *history
+    }
+
+    /// The pair's history in a frame turned by `rotation`. The default, the history unchanged,
+    /// is right for state without a direction; a law keeping vectors rotates them. The
+    /// rotation-invariance check of the `testkit` crate evaluates the turned pair with this
+    /// history.
+    fn rotate_history(&self, history: &Self::History, _rotation: crate::Quat) -> Self::History {
+        *history
+    }
+
+    /// The interaction of one pair closer than its cutoff (the adapters call it only for
+    /// those; a kernel still returns zero and a default history beyond its cutoff, so direct
+    /// callers and the `testkit` cutoff check see the law as it is). `history` holds the pair's state
     /// committed at the previous step (default for a new contact); the kernel leaves in it the
     /// state after this step (default when the contact has ended).
     fn evaluate(&self, pair: &Pair, history: &mut Self::History) -> PairResult;

@@ -1,13 +1,16 @@
-//! Property tests of the DPD pair kernel (proptest): Newton's third law, central force, cutoff,
-//! F^C = -dU/dr, noise symmetry, w^D = (w^R)², non-negative dissipation, r = 0 guard.
+//! Property tests of the DPD pair kernel, through the shared checks of `testkit`: Newton's
+//! third law, central force, cutoff, F^C = -dU/dr, rotation invariance, dissipation >= 0, noise
+//! symmetry and variance; and the kernel's own details (w^D = (w^R)^2, r = 0 guard, sigma/sqrt(dt)).
 
 use dpd_core::dpd::{weights, DpdKernel, DpdPair};
 use dpd_core::noise::{NoiseDistribution, PairNoise};
 use dpd_core::{Domain, Pair, PairKernel, PairResult, Site, Species, StepContext, Vec3};
 use proptest::prelude::*;
+use testkit::noise::{noise_statistics, noise_symmetry, NoiseRun};
+use testkit::{check_pair, strategy, Claims, PairSpace, Separation};
 
-fn kernel(a: f64, gamma: f64, rc: f64, step: u64, seed: u64) -> DpdKernel {
-    let mut k = DpdKernel::fluid(DpdPair::new(a, gamma, rc).unwrap(), 1.0).unwrap();
+fn kernel(a: f64, gamma: f64, rc: f64, kt: f64, step: u64, seed: u64) -> DpdKernel {
+    let mut k = DpdKernel::fluid(DpdPair::new(a, gamma, rc).unwrap(), kt).unwrap();
     let domain = Domain::periodic_cube(10.0).unwrap();
     k.begin_step(&StepContext::new(step, 0.04, seed, &domain));
     k
@@ -21,70 +24,42 @@ fn pair(r: Vec3, v: Vec3, id_i: u32, id_j: u32) -> Pair {
     Pair { r, dist: r.length(), v, i: site(0, id_i), j: site(1, id_j) }
 }
 
-fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
-    (-range..range, -range..range, -range..range).prop_map(|(x, y, z)| Vec3::new(x, y, z))
-}
-
-/// A separation strictly inside (0, rc).
-fn separation(rc: f64) -> impl Strategy<Value = Vec3> {
-    (vec3(1.0).prop_filter("non-zero direction", |d| d.length() > 1e-3), 0.001..0.999f64)
-        .prop_map(move |(d, s)| d.normalize() * (s * rc))
+/// Pairs from nearly coincident to twice the largest cutoff tried, moving at up to 5 per axis.
+fn pairs() -> BoxedStrategy<Pair> {
+    PairSpace::new(1).separation(Separation::Centres(0.001, 4.0)).speed(5.0).strategy()
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
+    /// The full kernel (conservative, dissipative, random): third law, angular momentum,
+    /// central, cutoff, rotation, storage independence, dissipation.
     #[test]
-    fn newtons_third_law(a in 0.0..100.0f64, gamma in 0.0..10.0f64, rc in 0.5..2.0f64,
-                         r in separation(1.0), v in vec3(5.0), ids in (0u32..1000, 1000u32..2000),
-                         step in 0u64..1_000_000, seed in any::<u64>()) {
-        let k = kernel(a, gamma, rc, step, seed);
-        let p = pair(r * rc, v, ids.0, ids.1);
-        let f_ij = k.evaluate(&p, &mut ());
-        let f_ji = k.evaluate(&p.swapped(), &mut ());
-        prop_assert_eq!(f_ij.force, -f_ji.force);
-        prop_assert_eq!(f_ij.energy, f_ji.energy);
-        prop_assert_eq!(f_ij.virial, f_ji.virial);
+    fn the_kernel_passes_the_pair_checks(a in 0.0..100.0f64, gamma in 0.0..10.0f64, rc in 0.5..2.0f64,
+                                         kt in 0.0..3.0f64, p in pairs(), step in 0u64..1_000_000, seed in any::<u64>()) {
+        check_pair(&kernel(a, gamma, rc, kt, step, seed), &p, &(), &Claims::central())?;
+    }
+
+    /// Without noise the force at rest is -dU/dr of the energy it reports, a (1 - r/r_c).
+    #[test]
+    fn without_noise_the_force_is_the_energy_gradient(a in 1.0..100.0f64, gamma in 0.0..10.0f64, rc in 0.5..2.0f64,
+                                                      p in pairs()) {
+        let k = kernel(a, gamma, rc, 0.0, 0, 0);
+        check_pair(&k, &p, &(), &Claims::central_potential())?;
+        let at_rest = Pair { v: Vec3::ZERO, ..p };
+        let expected = a * weights(p.dist, rc).0;
+        prop_assert!((k.evaluate(&at_rest, &mut ()).force.dot(p.r / p.dist) - expected).abs() <= 1e-12 * a);
+    }
+
+    /// Rotations other than check_pair's own.
+    #[test]
+    fn invariant_under_any_rotation(p in pairs(), q in strategy::rotation(), step in 0u64..1000) {
+        testkit::pair::rotation_invariance(&kernel(25.0, 4.5, 1.0, 1.0, step, 5), &p, &(), q)?;
     }
 
     #[test]
-    fn force_is_central(a in 0.0..100.0f64, gamma in 0.0..10.0f64, r in separation(1.0),
-                        v in vec3(5.0), step in 0u64..1000) {
-        let k = kernel(a, gamma, 1.0, step, 3);
-        let p = pair(r, v, 4, 9);
-        let f = k.evaluate(&p, &mut ()).force;
-        prop_assert!(f.cross(p.r).length() <= 1e-12 * (f.length() * p.dist).max(1e-300));
-        // The virial is r · F for a central force.
-        prop_assert!((k.evaluate(&p, &mut ()).virial - p.r.dot(f)).abs() <= 1e-12 * (1.0 + f.length()));
-    }
-
-    #[test]
-    fn zero_at_and_beyond_cutoff(rc in 0.5..2.0f64, beyond in 0.0..3.0f64, dir in vec3(1.0), v in vec3(5.0)) {
-        prop_assume!(dir.length() > 1e-3);
-        let k = kernel(25.0, 4.5, rc, 1, 1);
-        let p = pair(dir.normalize() * (rc + beyond), v, 1, 2);
-        prop_assert_eq!(k.evaluate(&p, &mut ()), PairResult::default());
-        prop_assert_eq!(k.cutoff(Species(0), Species(0)), Some(rc));
-    }
-
-    #[test]
-    fn conservative_force_is_minus_energy_gradient(a in 1.0..100.0f64, rc in 0.5..2.0f64, s in 0.01..0.99f64) {
-        // gamma = 0 and kT = 0 leave the conservative part alone.
-        let mut k = DpdKernel::fluid(DpdPair::new(a, 0.0, rc).unwrap(), 0.0).unwrap();
-        let domain = Domain::periodic_cube(10.0).unwrap();
-        k.begin_step(&StepContext::new(0, 0.01, 0, &domain));
-        let r = s * rc;
-        let h = 1e-6 * rc;
-        let energy = |d: f64| k.evaluate(&pair(Vec3::new(d, 0.0, 0.0), Vec3::ZERO, 0, 1), &mut ()).energy;
-        let du_dr = (energy(r + h) - energy(r - h)) / (2.0 * h);
-        let f = k.evaluate(&pair(Vec3::new(r, 0.0, 0.0), Vec3::ZERO, 0, 1), &mut ()).force.x;
-        prop_assert!((f + du_dr).abs() <= 1e-6 * a, "F = {f}, -dU/dr = {}", -du_dr);
-        prop_assert!((f - a * (1.0 - r / rc)).abs() <= 1e-12 * a);
-    }
-
-    #[test]
-    fn noise_is_symmetric(a in any::<u32>(), b in any::<u32>(), seed in any::<u64>(), stream in any::<u64>(),
-                          step in any::<u64>()) {
+    fn pair_noise_is_symmetric(a in any::<u32>(), b in any::<u32>(), seed in any::<u64>(), stream in any::<u64>(),
+                               step in any::<u64>()) {
         for dist in [NoiseDistribution::Uniform, NoiseDistribution::Gaussian] {
             let g = PairNoise::new(seed, stream, step, dist);
             prop_assert_eq!(g.theta(a, b).to_bits(), g.theta(b, a).to_bits());
@@ -99,19 +74,26 @@ proptest! {
         prop_assert!((0.0..=1.0).contains(&wr));
         if r >= rc { prop_assert_eq!(wr, 0.0); }
     }
+}
 
-    #[test]
-    fn dissipation_is_never_negative(gamma in 0.0..10.0f64, r in separation(1.0), v in vec3(5.0)) {
-        let k = kernel(25.0, gamma, 1.0, 0, 0);
-        let c = k.components(&pair(r, v, 0, 1));
-        // Power of the dissipative force on the relative motion: F^D e · v <= 0.
-        prop_assert!(c.dissipative * r.normalize().dot(v) <= 0.0);
+/// The random force: symmetric at every step, variance sigma^2 w_R^2 / dt along r, with sigma^2 =
+/// 2 gamma k_BT, uncorrelated in time and between pairs; for both noise distributions.
+#[test]
+fn the_random_force_has_the_fluctuation_dissipation_variance() {
+    let run = NoiseRun { dt: 0.04, ..NoiseRun::default() };
+    let (gamma, kt, r) = (4.5, 1.3, 0.35);
+    for distribution in [NoiseDistribution::Uniform, NoiseDistribution::Gaussian] {
+        let mut k = DpdKernel::fluid(DpdPair::new(25.0, gamma, 1.0).unwrap(), kt).unwrap().with_noise(distribution);
+        let p = pair(Vec3::new(0.2, -0.1, 0.2).normalize() * r, Vec3::new(0.3, 0.1, -0.2), 12, 40);
+        noise_symmetry(&mut k, &p, &run).unwrap();
+        let expected = 2.0 * gamma * kt * (1.0 - r).powi(2) / run.dt;
+        noise_statistics(&mut k, &p, &run, expected).unwrap();
     }
 }
 
 #[test]
 fn coincident_particles_get_no_force() {
-    let k = kernel(25.0, 4.5, 1.0, 0, 0);
+    let k = kernel(25.0, 4.5, 1.0, 1.0, 0, 0);
     let r = k.evaluate(&pair(Vec3::ZERO, Vec3::X, 0, 1), &mut ());
     assert_eq!(r, PairResult::default());
 }

@@ -105,3 +105,18 @@ fn cross_group_field_acts_only_between_the_groups() {
     assert!((f[1].x + 10.0 * (1.0 - 0.5 / 1.5)).abs() < 1e-12);
     assert!((f[2].x - 10.0 * ((1.0 - 1.0 / 1.5) + (1.0 - 0.5 / 1.5))).abs() < 1e-12);
 }
+
+/// The shared field checks on the full DPD fluid (noise on): the forces sum to zero, and do
+/// not change when the fluid is translated through the periodic box or stored in reverse.
+#[test]
+fn the_dpd_field_passes_the_field_checks() {
+    use testkit::field::{invariance, momentum_balance, Evaluation};
+    let domain = Domain::periodic_cube(5.0).unwrap();
+    let fluid = init::random_fluid(&domain, 3.0, 1.0, 23).unwrap();
+    let at = Evaluation { dt: 0.04, ..Evaluation::default() };
+    momentum_balance(&mut dpd(25.0, 4.5, 1.0), &fluid, &domain, &at).unwrap();
+    invariance(|| dpd(25.0, 4.5, 1.0), &fluid, &domain, &at, Vec3::new(1.7, -2.9, 0.45)).unwrap();
+    // In a closed box the torques about the origin balance as well.
+    let closed = Domain::new(Vec3::ZERO, Vec3::splat(5.0), [dpd_core::Boundary::Closed; 3]).unwrap();
+    momentum_balance(&mut dpd(25.0, 4.5, 1.0), &fluid, &closed, &at).unwrap();
+}
