@@ -13,7 +13,10 @@
 //!   Coulomb friction and torques;
 //! * [`coupling`]: the solid-fluid force of the reduced rough-sphere model, its fits, walls for
 //!   the fluid;
-//! * [`sedimentation`]: the FGM workflow (in progress);
+//! * [`sedimentation`]: the FGM workflow: scenario in physical units, mixing, settling, drying,
+//!   gradation of the dried bed;
+//! * `testkit` (feature `testkit`): property checks and proptest strategies for force laws,
+//!   the ones the built-in kernels are tested with;
 //! * [`validation`]: exactly solvable experiments (collisions, rolling, a poured bed) that the
 //!   examples print and the tests assert.
 //!
@@ -40,6 +43,8 @@ pub use dem_contact as dem;
 pub use dpd_core as core;
 pub use integrator;
 pub use sedimentation;
+#[cfg(feature = "testkit")]
+pub use testkit;
 
 pub use dpd_core::{ForceField, PairKernel};
 pub use integrator::Simulation;

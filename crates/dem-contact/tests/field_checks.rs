@@ -39,11 +39,11 @@ fn block() -> Particles {
 fn a_spinning_packed_block_passes_the_field_checks() {
     let at = Evaluation { dt: kernel().stable_time_step().unwrap(), ..Evaluation::default() };
     let closed = Domain::new(Vec3::ZERO, Vec3::splat(15.0), [Boundary::Closed; 3]).unwrap();
-    let field = || PairField::new(kernel()).unwrap();
-    momentum_balance(&mut field(), &block(), &closed, &at).unwrap();
+    let field = || PairField::new(kernel());
+    momentum_balance(&mut field().unwrap(), &block(), &closed, &at).unwrap();
     let periodic = Domain::periodic_cube(15.0).unwrap();
     invariance(field, &block(), &periodic, &at, Vec3::new(6.1, -4.3, 9.7)).unwrap();
     // The block is in contact: the checks compared real forces and torques.
-    let res = testkit::field::evaluate(&mut field(), &block(), &closed, &at).unwrap();
+    let res = testkit::field::evaluate(&mut field().unwrap(), &block(), &closed, &at).unwrap();
     assert!(res.force.iter().all(|f| f.length() > 0.0) && res.torque.iter().all(|t| t.length() > 0.0));
 }

@@ -115,7 +115,7 @@ fn the_dpd_field_passes_the_field_checks() {
     let fluid = init::random_fluid(&domain, 3.0, 1.0, 23).unwrap();
     let at = Evaluation { dt: 0.04, ..Evaluation::default() };
     momentum_balance(&mut dpd(25.0, 4.5, 1.0), &fluid, &domain, &at).unwrap();
-    invariance(|| dpd(25.0, 4.5, 1.0), &fluid, &domain, &at, Vec3::new(1.7, -2.9, 0.45)).unwrap();
+    invariance(|| Ok(dpd(25.0, 4.5, 1.0)), &fluid, &domain, &at, Vec3::new(1.7, -2.9, 0.45)).unwrap();
     // In a closed box the torques about the origin balance as well.
     let closed = Domain::new(Vec3::ZERO, Vec3::splat(5.0), [dpd_core::Boundary::Closed; 3]).unwrap();
     momentum_balance(&mut dpd(25.0, 4.5, 1.0), &fluid, &closed, &at).unwrap();

@@ -116,14 +116,18 @@ pub fn momentum_balance(
 /// torque (beyond rounding) and neither the energy nor the virial. `make_field` builds a fresh
 /// field for each evaluation (so contact history does not carry over).
 pub fn invariance<F: ForceField>(
-    mut make_field: impl FnMut() -> F,
+    mut make_field: impl FnMut() -> Result<F, dpd_core::CoreError>,
     particles: &Particles,
     domain: &Domain,
     at: &Evaluation,
     shift: Vec3,
 ) -> Result<(), Violation> {
     const CHECK: &str = "translation and storage invariance";
-    let reference = evaluate(&mut make_field(), particles, domain, at).map_err(|e| setup(CHECK, e))?;
+    let mut run = |config: &Particles| {
+        let mut field = make_field()?;
+        evaluate(&mut field, config, domain, at)
+    };
+    let reference = run(particles).map_err(|e| setup(CHECK, e))?;
     let mut shifted = particles.clone();
     for x in shifted.positions_mut() {
         *x += shift;
@@ -135,7 +139,7 @@ pub fn invariance<F: ForceField>(
     let scale: f64 = reference.force.iter().map(|f| f.length()).fold(0.0, f64::max)
         + reference.torque.iter().map(|t| t.length()).fold(0.0, f64::max);
     for (what, config) in [(format!("translated by {shift}"), &shifted), ("stored in reverse".to_string(), &reversed)] {
-        let res = evaluate(&mut make_field(), config, domain, at).map_err(|e| setup(CHECK, e))?;
+        let res = run(config).map_err(|e| setup(CHECK, e))?;
         let pairs = reference.force.iter().zip(&res.force).chain(reference.torque.iter().zip(&res.torque));
         for (k, (a, b)) in pairs.enumerate() {
             if (*a - *b).length() > 1e3 * crate::pair::ROUNDING * scale {

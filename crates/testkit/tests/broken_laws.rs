@@ -476,8 +476,8 @@ fn a_field_without_reactions_breaks_momentum_balance() {
 fn a_field_tied_to_a_point_is_not_translation_invariant() {
     let periodic = Domain::periodic_cube(4.0).unwrap();
     let (at, shift) = (Evaluation::default(), Vec3::new(0.7, 1.9, -1.3));
-    field::invariance(|| PairField::new(Law::new(Fault::None)).unwrap(), &cluster(), &periodic, &at, shift).unwrap();
-    let v = field::invariance(|| Tethered, &cluster(), &periodic, &at, shift).unwrap_err();
+    field::invariance(|| PairField::new(Law::new(Fault::None)), &cluster(), &periodic, &at, shift).unwrap();
+    let v = field::invariance(|| Ok(Tethered), &cluster(), &periodic, &at, shift).unwrap_err();
     assert_eq!(v.check, "translation and storage invariance", "{v}");
     assert!(v.detail.contains("translated"), "{v}");
 }
