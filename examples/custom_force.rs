@@ -15,9 +15,9 @@ use clap::Parser;
 use dpdem::core::{Pair, PairKernel, PairResult, Species};
 use dpdem::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
-// In your own crate this is `dpdem::testkit`, with the feature `testkit` of dpdem.
-use testkit::field::{invariance, momentum_balance, Evaluation};
-use testkit::{check_pair, Claims, PairSpace, Separation};
+// The property checks: dpdem's feature `testkit` (on for this repository's examples).
+use dpdem::testkit::field::{invariance, momentum_balance, Evaluation};
+use dpdem::testkit::{check_pair, Claims, PairSpace, Separation};
 
 /// Morse attraction of fluid to a grain's surface, U(s) = D [(1 − e^{−α (s − s₀)})² − 1] in the
 /// surface gap s = r − R, force-shifted to vanish at s_c (U and F continuous there).

@@ -20,6 +20,10 @@
 //! * [`validation`]: exactly solvable experiments (collisions, rolling, a poured bed) that the
 //!   examples print and the tests assert.
 //!
+//! Writing a force law of your own, choosing its neighbour channel, composing it with the
+//! built-in ones, testing it with `testkit` and reading the results: `docs/guide.md` in the
+//! repository (its examples run as this crate's doc tests).
+//!
 //! ```
 //! use dpdem::prelude::*;
 //!
@@ -66,3 +70,8 @@ pub mod prelude {
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
+
+/// The code blocks of `docs/guide.md`, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/guide.md")]
+pub struct GuideDoctests;

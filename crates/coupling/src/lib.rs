@@ -12,6 +12,9 @@
 //! * [`wall`]: walls for the fluid at the faces of a closed axis (a mean-field wall force, with
 //!   the simulation reflecting particles at the faces).
 //!
+//! Writing a force law of your own, choosing its neighbour channel, composing it with the
+//! built-in ones and testing it: `docs/guide.md` in the repository.
+//!
 //! The net buoyant weight on solids, the default gravity for sedimentation, is
 //! `dpd_core::Gravity::with_buoyancy`.
 

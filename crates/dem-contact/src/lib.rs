@@ -14,6 +14,9 @@
 //!   (corrected Eq. 15), the collision time (corrected Eq. 18), the restitution a force clamped at
 //!   zero really gives, and the stable time step t_c / 50.
 //!
+//! Writing a force law of your own, choosing its neighbour channel, composing it with the
+//! built-in ones and testing it: `docs/guide.md` in the repository.
+//!
 //! ```
 //! use dem_contact::{ContactLaw, DemKernel};
 //! use dpd_core::{Boundary, Domain, ParticleInit, Particles, PairField, Plane, PlaneWalls, Species, Vec3};

@@ -14,6 +14,17 @@ use crate::Vec3;
 /// none. (Gravity on every particle would let buoyancy emerge from the excluded fluid volume,
 /// which is that of the solid-fluid cutoff, not of r_S: 2.3-2.9 times too large, so HDPE would
 /// float; PHYSICS §8.)
+///
+/// ```
+/// use dpd_core::{Gravity, Species, SpeciesSet, Vec3};
+/// // Net weight of the grains of species 1 in a fluid of mass density 3 (DPD units).
+/// let g = Gravity::new(Vec3::new(0.0, 0.0, -0.02), SpeciesSet::of(&[Species(1)]))
+///     .unwrap()
+///     .with_buoyancy(3.0)
+///     .unwrap();
+/// # let _ = g;
+/// assert!(Gravity::new(Vec3::new(f64::NAN, 0.0, 0.0), SpeciesSet::ALL).is_err());
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gravity {
     acceleration: Vec3,

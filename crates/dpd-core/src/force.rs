@@ -147,6 +147,18 @@ pub trait ForceField: Send + AsAny + 'static {
 }
 
 /// A sum of force fields, evaluated in order (like LAMMPS `hybrid/overlay`).
+///
+/// ```
+/// use dpd_core::dpd::{DpdKernel, DpdPair};
+/// use dpd_core::{ForceField, ForceSum, Gravity, PairField, SpeciesSet, Vec3};
+/// let fluid = PairField::new(DpdKernel::fluid(DpdPair::new(25.0, 4.5, 1.0).unwrap(), 1.0).unwrap()).unwrap();
+/// let gravity = Gravity::new(Vec3::new(0.0, 0.0, -0.01), SpeciesSet::ALL).unwrap();
+/// let sum = ForceSum::new().with(fluid).with(gravity);
+/// assert_eq!(sum.fields().len(), 2);
+/// assert_eq!(sum.channels().len(), 1); // gravity needs no pairs
+/// // A field is found again by its type, e.g. to read a contact history.
+/// assert!(sum.find::<Gravity>().is_some());
+/// ```
 #[derive(Default)]
 pub struct ForceSum {
     fields: Vec<Box<dyn ForceField>>,

@@ -15,6 +15,9 @@
 //!
 //! Units are DPD reduced units: fluid particle mass 1, fluid cutoff r_c = 1, energy k_BT.
 //! See `docs/architecture.md` and `docs/physics.md` in the repository.
+//!
+//! Writing a force law of your own, choosing its neighbour channel, composing it with the
+//! built-in ones and testing it: `docs/guide.md` in the repository.
 
 pub mod body;
 pub mod domain;

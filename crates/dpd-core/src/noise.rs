@@ -27,6 +27,16 @@ pub enum NoiseDistribution {
 }
 
 /// The pair-noise generator of one step of one force field.
+///
+/// ```
+/// use dpd_core::noise::{NoiseDistribution, PairNoise};
+/// let step_5 = PairNoise::new(42, 1, 5, NoiseDistribution::Uniform);
+/// // Both particles of a pair draw the same number, whatever the order of the ids ...
+/// assert_eq!(step_5.theta(3, 17), step_5.theta(17, 3));
+/// // ... and the next step draws a new one.
+/// let step_6 = PairNoise::new(42, 1, 6, NoiseDistribution::Uniform);
+/// assert_ne!(step_5.theta(3, 17), step_6.theta(3, 17));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PairNoise {
     key: u64,

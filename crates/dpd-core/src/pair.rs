@@ -237,7 +237,20 @@ impl<K: PairKernel> PairField<K> {
         Self::with_groups(kernel, Groups::Within(set))
     }
 
-    /// Runs `kernel` over pairs between two disjoint groups only (e.g. solids and fluid).
+    /// Runs `kernel` over pairs between two disjoint groups only (e.g. solids and fluid), so a
+    /// long range between the groups does not list the pairs within a group.
+    ///
+    /// ```
+    /// use dpd_core::dpd::{DpdKernel, DpdPair};
+    /// use dpd_core::{ForceField, Groups, PairField, Species, SpeciesSet};
+    /// // Species 1 reaches species 0 out to 2.5; nothing else interacts.
+    /// let kernel = DpdKernel::new(2, 1.0).unwrap()
+    ///     .with_pair(Species(1), Species(0), DpdPair::new(50.0, 4.5, 2.5).unwrap()).unwrap();
+    /// let (ones, zeros) = (SpeciesSet::of(&[Species(1)]), SpeciesSet::of(&[Species(0)]));
+    /// let field = PairField::between(kernel, ones, zeros).unwrap();
+    /// let spec = field.channels()[0];
+    /// assert_eq!((spec.groups, spec.cutoff), (Groups::Between(ones, zeros), 2.5));
+    /// ```
     pub fn between(kernel: K, first: SpeciesSet, second: SpeciesSet) -> Result<Self> {
         Self::with_groups(kernel, Groups::Between(first, second))
     }

@@ -5,7 +5,11 @@
 //! force fields with a neighbour structure, and [`observables`] (kinetic temperature, virial
 //! pressure, momentum, radial distribution function, block-averaged error bars).
 //!
-//! Translation only for now; rotation of grains comes with the DEM contacts.
+//! Grains with a moment of inertia also rotate: torques from the force fields drive their
+//! angular velocities with the same half kicks.
+//!
+//! Writing a force law of your own, choosing its neighbour channel, composing it with the
+//! built-in ones and testing it: `docs/guide.md` in the repository.
 
 mod error;
 pub mod observables;

@@ -31,6 +31,16 @@ pub struct Estimate {
 /// A time series whose mean gets an error bar by block averaging: the series is cut into
 /// `blocks` equal consecutive blocks and the error is the standard deviation of the block means
 /// over √blocks (valid when a block is much longer than the correlation time).
+///
+/// ```
+/// use integrator::observables::BlockAverage;
+/// let mut series = BlockAverage::new();
+/// for k in 0..100 {
+///     series.push(1.0 + if k % 2 == 0 { 0.1 } else { -0.1 });
+/// }
+/// let e = series.estimate(5).unwrap();
+/// assert!((e.mean - 1.0).abs() < 1e-12 && e.error < 1e-12);
+/// ```
 #[derive(Debug, Clone, Default)]
 pub struct BlockAverage {
     samples: Vec<f64>,

@@ -14,6 +14,9 @@
 //!   alone), the gradation, files and checkpoints;
 //! * [`gradation`]: exact sphere-slab volumes per layer and the corrected Eq. 22.
 //!
+//! The main job is `cargo run --release --example sedimentation` in the repository; its presets
+//! and the measured results are in `docs/validation.md`.
+//!
 //! ```no_run
 //! let scenario = sedimentation::presets::preset("default").unwrap();
 //! let options = sedimentation::RunOptions { out_dir: Some("out".into()), resume: false };

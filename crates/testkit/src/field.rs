@@ -83,6 +83,16 @@ fn describe(particles: &Particles, domain: &Domain) -> String {
 /// Momentum balance of a whole system: the forces sum to zero, and, in a box with no periodic
 /// axis, so do the torques about the origin, Σ (x × F + T). Use a configuration where every
 /// particle interacts.
+///
+/// ```
+/// use dpd_core::dpd::{DpdKernel, DpdPair};
+/// use dpd_core::{init, Boundary, Domain, PairField, Vec3};
+/// use testkit::field::{momentum_balance, Evaluation};
+/// let closed = Domain::new(Vec3::ZERO, Vec3::splat(4.0), [Boundary::Closed; 3]).unwrap();
+/// let fluid = init::random_fluid(&closed, 3.0, 1.0, 1).unwrap();
+/// let mut dpd = PairField::new(DpdKernel::fluid(DpdPair::new(25.0, 4.5, 1.0).unwrap(), 1.0).unwrap()).unwrap();
+/// momentum_balance(&mut dpd, &fluid, &closed, &Evaluation::default()).unwrap();
+/// ```
 pub fn momentum_balance(
     field: &mut dyn ForceField,
     particles: &Particles,

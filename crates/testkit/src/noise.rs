@@ -82,6 +82,21 @@ pub fn noise_symmetry<K: PairKernel>(kernel: &mut K, pair: &Pair, run: &NoiseRun
 /// (√(2/N), exact for Gaussian noise, conservative for uniform); it is uncorrelated between
 /// successive steps, and uncorrelated with the noise of a pair sharing particle i but not j
 /// (|correlation| below 6/√N in both).
+///
+/// ```
+/// use dpd_core::dpd::{DpdKernel, DpdPair};
+/// use dpd_core::{Pair, Site, Species, Vec3};
+/// use testkit::noise::{noise_statistics, NoiseRun};
+/// let mut dpd = DpdKernel::fluid(DpdPair::new(25.0, 4.5, 1.0).unwrap(), 1.0).unwrap();
+/// let site = |id| Site { index: id as usize, id, species: Species(0), mass: 1.0, radius: 0.0, angular_velocity: Vec3::ZERO };
+/// let pair = Pair { r: Vec3::new(0.4, 0.0, 0.0), dist: 0.4, v: Vec3::ZERO, i: site(1), j: site(2) };
+/// let run = NoiseRun::default();
+/// // sigma^2 w_R^2 / dt with sigma^2 = 2 gamma k_BT and w_R = 1 - r / r_c.
+/// let expected = 2.0 * 4.5 * 1.0 * 0.6f64.powi(2) / run.dt;
+/// noise_statistics(&mut dpd, &pair, &run, expected).unwrap();
+/// // A kernel with half the variance is caught.
+/// assert!(noise_statistics(&mut dpd, &pair, &run, 2.0 * expected).is_err());
+/// ```
 pub fn noise_statistics<K: PairKernel>(
     kernel: &mut K,
     pair: &Pair,

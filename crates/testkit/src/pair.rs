@@ -152,6 +152,25 @@ pub fn third_law<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -
 
 /// Angular momentum balance: with the force on j the opposite of that on i, the pair's forces
 /// and torques exert no net torque, r × F + T_i + T_j = 0 (a torque needs a lever arm).
+///
+/// ```
+/// use dpd_core::{Pair, PairKernel, PairResult, Site, Species, Vec3};
+/// /// A spin drag on i alone: a torque with no lever arm and no reaction.
+/// struct SpinDrag;
+/// impl PairKernel for SpinDrag {
+///     type History = ();
+///     fn species_count(&self) -> u16 { 1 }
+///     fn cutoff(&self, _: Species, _: Species) -> Option<f64> { Some(1.0) }
+///     fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
+///         if pair.dist >= 1.0 { return PairResult::default(); }
+///         PairResult { torque_i: -0.5 * pair.i.angular_velocity, ..Default::default() }
+///     }
+/// }
+/// let site = |id, spin| Site { index: 0, id, species: Species(0), mass: 1.0, radius: 0.5, angular_velocity: spin };
+/// let pair = Pair { r: Vec3::X * 0.8, dist: 0.8, v: Vec3::ZERO, i: site(1, Vec3::Z), j: site(2, Vec3::ZERO) };
+/// let v = testkit::pair::angular_momentum(&SpinDrag, &pair, &()).unwrap_err();
+/// assert_eq!(v.check, "angular momentum balance");
+/// ```
 pub fn angular_momentum<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -> Result<(), Violation> {
     let res = evaluate(kernel, pair, history);
     let net = pair.r.cross(res.force) + res.torque_i + res.torque_j;
