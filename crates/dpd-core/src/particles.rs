@@ -372,6 +372,28 @@ impl Particles {
         (&mut self.angular_velocities, &self.torques, &self.inverse_inertias)
     }
 
+    /// Bytes of heap memory the storage holds (every per-particle array and reused buffer, by
+    /// capacity).
+    pub fn heap_bytes(&self) -> usize {
+        use crate::neighbor::vec_bytes as bytes;
+        bytes(&self.ids)
+            + bytes(&self.species)
+            + bytes(&self.positions)
+            + bytes(&self.velocities)
+            + bytes(&self.forces)
+            + bytes(&self.masses)
+            + bytes(&self.inverse_masses)
+            + bytes(&self.radii)
+            + bytes(&self.angular_velocities)
+            + bytes(&self.torques)
+            + bytes(&self.inverse_inertias)
+            + bytes(&self.index_of_id)
+            + bytes(&self.scratch_vec3)
+            + bytes(&self.scratch_f64)
+            + bytes(&self.scratch_u32)
+            + bytes(&self.scratch_species)
+    }
+
     /// Checks every particle's state for NaN/inf, non-positive mass and unknown species.
     pub fn validate(&self) -> Result<()> {
         for i in 0..self.len() {
@@ -502,11 +524,17 @@ fn check_vec(id: u32, field: &'static str, value: Vec3) -> Result<()> {
     }
 }
 
-fn gather<T: Copy>(data: &mut Vec<T>, scratch: &mut Vec<T>, new_to_old: &[u32]) {
+/// `data` re-ordered by `new_to_old`, through `scratch` (in parallel; the result does not depend
+/// on the thread count).
+fn gather<T: Copy + Send + Sync>(data: &mut Vec<T>, scratch: &mut Vec<T>, new_to_old: &[u32]) {
+    use rayon::prelude::*;
     scratch.clear();
-    scratch.extend(new_to_old.iter().map(|&o| data[o as usize]));
+    new_to_old.par_iter().with_min_len(GATHER_CHUNK).map(|&o| data[o as usize]).collect_into_vec(scratch);
     std::mem::swap(data, scratch);
 }
+
+/// Elements per parallel task of a gather (smaller arrays are gathered by one thread).
+const GATHER_CHUNK: usize = 16 * 1024;
 
 #[cfg(test)]
 mod tests {

@@ -215,3 +215,20 @@ fn particles_outside_a_closed_axis_are_an_error() {
     verlet.add_channel(ChannelSpec::within(SpeciesSet::ALL, 1.0), &domain).unwrap();
     assert!(matches!(verlet.update(&mut p, &domain), Err(dpd_core::CoreError::OutsideBox { id: 7, axis: 'z', .. })));
 }
+
+/// The memory report counts at least what the arrays must hold: per particle its id, species,
+/// position, velocity, force, mass, inverse mass and radius; per listed pair its partner index.
+#[test]
+fn heap_bytes_cover_the_particle_arrays_and_the_pair_list() {
+    use dpd_core::{init, ChannelSpec, Domain, Neighbor, SpeciesSet, VerletList};
+    let domain = Domain::periodic_cube(8.0).unwrap();
+    let mut particles = init::random_fluid(&domain, 3.0, 1.0, 4).unwrap();
+    let mut lists = VerletList::new(0.5).unwrap();
+    let channel = lists.add_channel(ChannelSpec::within(SpeciesSet::ALL, 1.0), &domain).unwrap();
+    lists.update(&mut particles, &domain).unwrap();
+    let n = particles.len();
+    assert!(particles.heap_bytes() >= n * (4 + 2 + 3 * 24 + 3 * 8));
+    let pairs = lists.pairs(channel).len();
+    assert!(pairs > 10 * n, "{pairs} pairs for {n} particles");
+    assert!(lists.heap_bytes() >= 4 * pairs + 24 * n, "{} bytes", lists.heap_bytes());
+}

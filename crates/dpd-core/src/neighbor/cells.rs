@@ -72,7 +72,7 @@ impl CellList {
 
     /// Bins the particles accepted by `keep` into cells of edge at least `cell_size`; afterwards
     /// [`CellList::order`] lists them cell by cell.
-    pub fn bin(&mut self, positions: &[Vec3], domain: &Domain, cell_size: f64, keep: impl Fn(usize) -> bool) {
+    pub fn bin(&mut self, positions: &[Vec3], domain: &Domain, cell_size: f64, keep: impl Fn(usize) -> bool + Sync) {
         let len = domain.lengths();
         for k in 0..3 {
             // Cap the cell count so a tiny radius in a huge box cannot exhaust memory.
@@ -82,16 +82,30 @@ impl CellList {
         }
         let cells = self.dims[0] * self.dims[1] * self.dims[2];
         let n = positions.len();
-        self.slot_of.clear();
-        self.slot_of.resize(n, NOT_BINNED);
         self.cell_start.clear();
         self.cell_start.resize(cells + 1, 0);
-        // First pass: the cell of every kept particle (parked in slot_of), counts per cell.
-        for (i, &x) in positions.iter().enumerate() {
-            if keep(i) {
-                let c = self.cell_index(self.cell_coords(domain, domain.wrap(x)));
-                self.slot_of[i] = c as u32;
-                self.cell_start[c + 1] += 1;
+        // First pass: the cell of every kept particle (parked in slot_of, in parallel), then the
+        // counts per cell.
+        let mut cells_of = std::mem::take(&mut self.slot_of);
+        let this = &*self;
+        positions
+            .par_iter()
+            .enumerate()
+            .with_min_len(16 * 1024)
+            .map(
+                |(i, &x)| {
+                    if keep(i) {
+                        this.cell_index(this.cell_coords(domain, domain.wrap(x))) as u32
+                    } else {
+                        NOT_BINNED
+                    }
+                },
+            )
+            .collect_into_vec(&mut cells_of);
+        self.slot_of = cells_of;
+        for &c in &self.slot_of {
+            if c != NOT_BINNED {
+                self.cell_start[c as usize + 1] += 1;
             }
         }
         for c in 0..cells {
@@ -114,6 +128,20 @@ impl CellList {
                 self.slot_of[i] = slot as u32;
             }
         }
+    }
+
+    /// Bytes of heap memory the grid holds (cells, binned copies, scratch of the parallel build).
+    pub fn heap_bytes(&self) -> usize {
+        use super::vec_bytes;
+        let scratch: usize =
+            self.scratch.iter().map(|r| vec_bytes(&r.partners) + vec_bytes(&r.ends) + vec_bytes(&r.strips)).sum();
+        vec_bytes(&self.cell_start)
+            + vec_bytes(&self.members)
+            + vec_bytes(&self.member_positions)
+            + vec_bytes(&self.slot_of)
+            + vec_bytes(&self.fill)
+            + vec_bytes(&self.scratch)
+            + scratch
     }
 
     /// The binned particles, cell by cell (a locality-improving storage order).
@@ -233,7 +261,11 @@ impl CellList {
                     let last = self.cell_start[strip.last + 1] as usize;
                     let needed = len + last.saturating_sub(first);
                     if partners.len() < needed {
-                        partners.resize(needed.max(2 * partners.len()), 0);
+                        // Grow by a quarter, not double: the array is the largest of the list
+                        // (4 bytes a pair) and is reused at every rebuild.
+                        let target = needed.max(partners.len() + partners.len() / 4);
+                        partners.reserve_exact(target - partners.len());
+                        partners.resize(target, 0);
                     }
                     // Branch-free compaction: write every candidate, advance only on a hit.
                     let origin = xi - strip.shift;

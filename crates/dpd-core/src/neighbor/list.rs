@@ -3,6 +3,8 @@
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use rayon::prelude::*;
+
 /// Source of build stamps: every list build in the process gets a fresh one.
 static NEXT_STAMP: AtomicU64 = AtomicU64::new(1);
 
@@ -40,6 +42,18 @@ impl PartialEq for PairList {
 impl Eq for PairList {}
 
 impl PairList {
+    /// Bytes of heap memory the list holds, schedule and reused buffers included.
+    pub fn heap_bytes(&self) -> usize {
+        use super::vec_bytes;
+        vec_bytes(&self.offsets)
+            + vec_bytes(&self.partners)
+            + vec_bytes(&self.phase_offsets)
+            + vec_bytes(&self.phase_blocks)
+            + vec_bytes(&self.touched)
+            + vec_bytes(&self.phases)
+            + self.phases.iter().map(vec_bytes).sum::<usize>()
+    }
+
     /// Number of particles the list was built for.
     pub fn particle_count(&self) -> usize {
         self.offsets.len().saturating_sub(1)
@@ -150,20 +164,23 @@ impl PairList {
         // What each block touches, as two index intervals: partners below the block (periodic
         // wrap-around) and the block itself with everything above it. Empty interval = (MAX, 0).
         let mut touched = std::mem::take(&mut self.touched);
-        touched.clear();
-        for b in 0..blocks {
-            let (first, end) = (b * Self::BLOCK, ((b + 1) * Self::BLOCK).min(n));
-            let mut below = (u32::MAX, 0u32);
-            let mut above = (first as u32, end as u32 - 1);
-            for &j in &self.partners[self.offsets[first] as usize..self.offsets[end] as usize] {
-                if (j as usize) < first {
-                    below = (below.0.min(j), below.1.max(j));
-                } else {
-                    above.1 = above.1.max(j);
+        let (offsets, partners) = (&self.offsets, &self.partners);
+        (0..blocks)
+            .into_par_iter()
+            .map(|b| {
+                let (first, end) = (b * Self::BLOCK, ((b + 1) * Self::BLOCK).min(n));
+                let mut below = (u32::MAX, 0u32);
+                let mut above = (first as u32, end as u32 - 1);
+                for &j in &partners[offsets[first] as usize..offsets[end] as usize] {
+                    if (j as usize) < first {
+                        below = (below.0.min(j), below.1.max(j));
+                    } else {
+                        above.1 = above.1.max(j);
+                    }
                 }
-            }
-            touched.push([below, above]);
-        }
+                [below, above]
+            })
+            .collect_into_vec(&mut touched);
         // Greedy phases: a block joins the first phase none of whose blocks it overlaps. The
         // per-phase lists are reused from the last build; `used` of them are live.
         let overlap = |a: (u32, u32), b: (u32, u32)| a.0 <= b.1 && b.0 <= a.1;

@@ -149,4 +149,15 @@ pub trait Neighbor: Send {
 
     /// How many times the pair lists have been built so far.
     fn rebuild_count(&self) -> u64;
+
+    /// Bytes of heap memory the structure holds (lists, cells, buffers), for memory reports;
+    /// 0 if it does not say.
+    fn heap_bytes(&self) -> usize {
+        0
+    }
+}
+
+/// Bytes a vector holds on the heap (its capacity, not its length).
+pub(crate) fn vec_bytes<T>(v: &Vec<T>) -> usize {
+    v.capacity() * std::mem::size_of::<T>()
 }

@@ -5,6 +5,7 @@ use crate::domain::Domain;
 use crate::error::{require_non_negative, Result};
 use crate::particles::Particles;
 use crate::Vec3;
+use rayon::prelude::*;
 
 /// Linked-cell Verlet lists: each channel lists the pairs closer than cutoff + skin, and all
 /// channels are rebuilt when the two largest displacements since the last build add up to more
@@ -57,19 +58,21 @@ impl VerletList {
             return true;
         }
         // A pair listed as farther than cutoff + skin can come within the cutoff only if the two
-        // particles moved by more than the skin together: compare the two largest displacements.
-        let (mut first, mut second) = (0.0f64, 0.0f64);
-        for (x, x0) in positions.iter().zip(&self.reference) {
-            let d2 = (*x - *x0).length_squared();
-            if d2 > second {
-                if d2 > first {
-                    second = first;
-                    first = d2;
-                } else {
-                    second = d2;
-                }
+        // particles moved by more than the skin together: compare the two largest displacements
+        // (a parallel reduction; the two largest do not depend on the order).
+        let largest_two = |top: [f64; 2], d2: f64| {
+            if d2 > top[0] {
+                [d2, top[0]]
+            } else {
+                [top[0], top[1].max(d2)]
             }
-        }
+        };
+        let [first, second] = positions
+            .par_iter()
+            .zip(&self.reference)
+            .with_min_len(16 * 1024)
+            .fold(|| [0.0f64; 2], |top, (x, x0)| largest_two(top, (*x - *x0).length_squared()))
+            .reduce(|| [0.0f64; 2], |a, b| largest_two(largest_two(a, b[0]), b[1]));
         first.sqrt() + second.sqrt() > self.skin
     }
 
@@ -127,5 +130,14 @@ impl Neighbor for VerletList {
 
     fn rebuild_count(&self) -> u64 {
         self.rebuilds
+    }
+
+    fn heap_bytes(&self) -> usize {
+        use super::vec_bytes;
+        vec_bytes(&self.channels)
+            + self.channels.iter().map(|(_, list)| list.heap_bytes()).sum::<usize>()
+            + self.cells.heap_bytes()
+            + vec_bytes(&self.reference)
+            + vec_bytes(&self.permutation)
     }
 }

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# Side-by-side speed of dpdem and LAMMPS on the same inputs, on this machine, alternating the
+# two codes run by run; prints one table of medians. Not part of CI (it builds LAMMPS: about 6
+# minutes and 900 MB the first time, as root for apt). docs/performance.md records its output.
+#
+#   benches/compare/run.sh [repeats]        (default 3)
+#
+# Environment: LAMMPS_BUILD_DIR (default target/lammps), LAMMPS_RECIPE (default
+# ../shared/lammps/build.sh, the rebuild of Debian's LAMMPS with DPD-BASIC and OPENMP).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+ROOT=$(pwd)
+REPEATS=${1:-3}
+BUILD=${LAMMPS_BUILD_DIR:-$ROOT/target/lammps}
+RECIPE=${LAMMPS_RECIPE:-$ROOT/../shared/lammps/build.sh}
+LMP=$BUILD/cmake-build/lmp
+OUT=$ROOT/target/compare
+mkdir -p "$OUT"
+
+if [ ! -x "$LMP" ]; then
+  [ -f "$RECIPE" ] || { echo "no LAMMPS at $LMP and no build recipe at $RECIPE (set LAMMPS_RECIPE)" >&2; exit 1; }
+  echo "building LAMMPS with DPD-BASIC, GRANULAR and OPENMP into $BUILD ..." >&2
+  LAMMPS_BUILD_DIR=$BUILD bash "$RECIPE" > "$OUT/lammps-build.log" 2>&1
+fi
+cargo build --release --example compare >&2
+DPDEM=$ROOT/target/release/examples/compare
+CHUTE=$(ls -d "$BUILD"/lammps-*/bench | head -1)
+
+# Million particle-steps per second of the timed (last) run of a LAMMPS log.
+lammps_mps() {
+  awk '/^Loop time of/ { t = $4; steps = $9; n = $12 } END { printf "%.4f\n", n * steps / t / 1e6 }' "$1"
+}
+
+# Fluid cases: box edge (N = 3 L^3: 24,000 and 192,000), timed steps, untimed steps.
+CASES=("20 500 200" "40 100 50")
+
+results=$OUT/results.txt
+: > "$results"
+for rep in $(seq "$REPEATS"); do
+  echo "repeat $rep of $REPEATS" >&2
+  for case in "${CASES[@]}"; do
+    read -r box nrun neq <<< "$case"
+    args=(-in "$ROOT/benches/compare/in.dpd_fluid" -var L "$box" -var nrun "$nrun" -var neq "$neq" -var skin 0.5 -screen none)
+    # LAMMPS, one core: its fastest single-core form, dpd/omp with one thread.
+    OMP_NUM_THREADS=1 "$LMP" -sf omp -pk omp 1 "${args[@]}" -log "$OUT/l1.log" > /dev/null
+    n=$((3 * box * box * box))
+    echo "dpd $n 1 lammps $(lammps_mps "$OUT/l1.log")" >> "$results"
+    "$DPDEM" --box "$box" --threads 1 --steps "$nrun" --equilibrate "$neq" \
+      | python3 -c "import json,sys; d=json.load(sys.stdin); print('dpd', d['particles'], 1, 'dpdem', round(d['mps'], 4), round(d['bytes_per_particle'], 1))" >> "$results"
+    # Two cores: 2 MPI ranks and 2 OpenMP threads; the faster counts.
+    mpirun --allow-run-as-root --oversubscribe -np 2 "$LMP" "${args[@]}" -log "$OUT/l2.log" > /dev/null < /dev/null
+    echo "dpd $n 2 lammps-mpi $(lammps_mps "$OUT/l2.log")" >> "$results"
+    OMP_NUM_THREADS=2 "$LMP" -sf omp -pk omp 2 "${args[@]}" -log "$OUT/l3.log" > /dev/null
+    echo "dpd $n 2 lammps-omp $(lammps_mps "$OUT/l3.log")" >> "$results"
+    "$DPDEM" --box "$box" --threads 2 --steps "$nrun" --equilibrate "$neq" \
+      | python3 -c "import json,sys; d=json.load(sys.stdin); print('dpd', d['particles'], 2, 'dpdem', round(d['mps'], 4), round(d['bytes_per_particle'], 1))" >> "$results"
+  done
+  # LAMMPS's own granular chute (32,000 spheres, gran/hooke/history): dpdem's equivalent
+  # benchmark is not written yet, so this row has LAMMPS alone.
+  (cd "$CHUTE" && "$LMP" -in in.chute -log "$OUT/c1.log" -screen none > /dev/null)
+  echo "chute 32000 1 lammps $(lammps_mps "$OUT/c1.log")" >> "$results"
+  (cd "$CHUTE" && mpirun --allow-run-as-root --oversubscribe -np 2 "$LMP" -in in.chute -log "$OUT/c2.log" -screen none > /dev/null)
+  echo "chute 32000 2 lammps-mpi $(lammps_mps "$OUT/c2.log")" >> "$results"
+done
+
+python3 - "$results" <<'PY'
+import statistics, sys
+from collections import defaultdict
+runs = defaultdict(list)
+memory = {}
+for line in open(sys.argv[1]):
+    f = line.split()
+    case, n, threads, code, mps = f[0], int(f[1]), int(f[2]), f[3], float(f[4])
+    runs[(case, n, threads, code)].append(mps)
+    if len(f) > 5:
+        memory[(case, n, threads)] = float(f[5])
+med = {k: statistics.median(v) for k, v in runs.items()}
+print("| case | N | threads | LAMMPS Mparticle-steps/s | dpdem Mparticle-steps/s | ratio | runs |")
+print("|---|---|---|---|---|---|---|")
+for (case, n, threads) in sorted({k[:3] for k in med}, key=lambda k: (k[0] != "dpd", k[1], k[2])):
+    lammps = [(code, v) for (c, nn, t, code), v in med.items() if (c, nn, t) == (case, n, threads) and code.startswith("lammps")]
+    code, best = max(lammps, key=lambda cv: cv[1])
+    ours = med.get((case, n, threads, "dpdem"))
+    ratio = f"{ours / best:.2f}x" if ours else "n/a"
+    label = f"{best:.3f} ({code.replace('lammps-', '') if '-' in code else ('dpd/omp' if case == 'dpd' else 'serial')})"
+    count = len(runs[(case, n, threads, code)])
+    print(f"| {case} | {n} | {threads} | {label} | {ours:.3f} |" if ours else f"| {case} | {n} | {threads} | {label} | not written yet |", ratio, f"| {count} |")
+for (case, n, threads), b in sorted(memory.items()):
+    print(f"dpdem heap bytes per particle, {case} N = {n}, {threads} thread(s): {b:.0f}")
+PY
