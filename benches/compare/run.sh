@@ -31,29 +31,32 @@ lammps_mps() {
   awk '/^Loop time of/ { t = $4; steps = $9; n = $12 } END { printf "%.4f\n", n * steps / t / 1e6 }' "$1"
 }
 
-# Fluid cases: box edge (N = 3 L^3: 24,000 and 192,000), timed steps, untimed steps.
-CASES=("20 500 200" "40 100 50")
+# Fluid cases: box edge (N = 3 L^3: 24,000 and 192,000), timed steps, untimed steps, skin.
+# Both codes run both skins with the same rule (check every step, rebuild when needed, no
+# delay); skin 0 rebuilds at every step (LAMMPS then counts every build as "dangerous" by its
+# definition, moved more than skin/2, although no pair can be missed).
+CASES=("20 500 200 0.5" "20 500 200 0.0" "40 100 50 0.5" "40 100 50 0.0")
 
 results=$OUT/results.txt
 : > "$results"
 for rep in $(seq "$REPEATS"); do
   echo "repeat $rep of $REPEATS" >&2
   for case in "${CASES[@]}"; do
-    read -r box nrun neq <<< "$case"
-    args=(-in "$ROOT/benches/compare/in.dpd_fluid" -var L "$box" -var nrun "$nrun" -var neq "$neq" -var skin 0.5 -screen none)
+    read -r box nrun neq skin <<< "$case"
+    args=(-in "$ROOT/benches/compare/in.dpd_fluid" -var L "$box" -var nrun "$nrun" -var neq "$neq" -var skin "$skin" -screen none)
     # LAMMPS, one core: its fastest single-core form, dpd/omp with one thread.
     OMP_NUM_THREADS=1 "$LMP" -sf omp -pk omp 1 "${args[@]}" -log "$OUT/l1.log" > /dev/null
     n=$((3 * box * box * box))
-    echo "dpd $n 1 lammps $(lammps_mps "$OUT/l1.log")" >> "$results"
-    "$DPDEM" --box "$box" --threads 1 --steps "$nrun" --equilibrate "$neq" \
-      | python3 -c "import json,sys; d=json.load(sys.stdin); print('dpd', d['particles'], 1, 'dpdem', round(d['mps'], 4), round(d['bytes_per_particle'], 1))" >> "$results"
+    echo "dpd@$skin $n 1 lammps $(lammps_mps "$OUT/l1.log")" >> "$results"
+    "$DPDEM" --box "$box" --threads 1 --steps "$nrun" --equilibrate "$neq" --skin "$skin" \
+      | python3 -c "import json,sys; d=json.load(sys.stdin); print('dpd@$skin', d['particles'], 1, 'dpdem', round(d['mps'], 4), round(d['bytes_per_particle'], 1))" >> "$results"
     # Two cores: 2 MPI ranks and 2 OpenMP threads; the faster counts.
     mpirun --allow-run-as-root --oversubscribe -np 2 "$LMP" "${args[@]}" -log "$OUT/l2.log" > /dev/null < /dev/null
-    echo "dpd $n 2 lammps-mpi $(lammps_mps "$OUT/l2.log")" >> "$results"
+    echo "dpd@$skin $n 2 lammps-mpi $(lammps_mps "$OUT/l2.log")" >> "$results"
     OMP_NUM_THREADS=2 "$LMP" -sf omp -pk omp 2 "${args[@]}" -log "$OUT/l3.log" > /dev/null
-    echo "dpd $n 2 lammps-omp $(lammps_mps "$OUT/l3.log")" >> "$results"
-    "$DPDEM" --box "$box" --threads 2 --steps "$nrun" --equilibrate "$neq" \
-      | python3 -c "import json,sys; d=json.load(sys.stdin); print('dpd', d['particles'], 2, 'dpdem', round(d['mps'], 4), round(d['bytes_per_particle'], 1))" >> "$results"
+    echo "dpd@$skin $n 2 lammps-omp $(lammps_mps "$OUT/l3.log")" >> "$results"
+    "$DPDEM" --box "$box" --threads 2 --steps "$nrun" --equilibrate "$neq" --skin "$skin" \
+      | python3 -c "import json,sys; d=json.load(sys.stdin); print('dpd@$skin', d['particles'], 2, 'dpdem', round(d['mps'], 4), round(d['bytes_per_particle'], 1))" >> "$results"
   done
   # LAMMPS's own granular chute (32,000 spheres, gran/hooke/history): dpdem's equivalent
   # benchmark is not written yet, so this row has LAMMPS alone.
@@ -75,16 +78,27 @@ for line in open(sys.argv[1]):
     if len(f) > 5:
         memory[(case, n, threads)] = float(f[5])
 med = {k: statistics.median(v) for k, v in runs.items()}
-print("| case | N | threads | LAMMPS Mparticle-steps/s | dpdem Mparticle-steps/s | ratio | runs |")
+print("| case (@skin) | N | threads | LAMMPS Mparticle-steps/s | dpdem Mparticle-steps/s | ratio | runs |")
 print("|---|---|---|---|---|---|---|")
-for (case, n, threads) in sorted({k[:3] for k in med}, key=lambda k: (k[0] != "dpd", k[1], k[2])):
+for (case, n, threads) in sorted({k[:3] for k in med}, key=lambda k: (not k[0].startswith("dpd"), k[1], k[0], k[2])):
     lammps = [(code, v) for (c, nn, t, code), v in med.items() if (c, nn, t) == (case, n, threads) and code.startswith("lammps")]
     code, best = max(lammps, key=lambda cv: cv[1])
     ours = med.get((case, n, threads, "dpdem"))
     ratio = f"{ours / best:.2f}x" if ours else "n/a"
-    label = f"{best:.3f} ({code.replace('lammps-', '') if '-' in code else ('dpd/omp' if case == 'dpd' else 'serial')})"
+    label = f"{best:.3f} ({code.replace('lammps-', '') if '-' in code else ('dpd/omp' if case.startswith('dpd') else 'serial')})"
     count = len(runs[(case, n, threads, code)])
     print(f"| {case} | {n} | {threads} | {label} | {ours:.3f} |" if ours else f"| {case} | {n} | {threads} | {label} | not written yet |", ratio, f"| {count} |")
+print()
+print("Each code at its best skin:")
+print()
+print("| N | threads | LAMMPS best | dpdem best | ratio |")
+print("|---|---|---|---|---|")
+for n, threads in sorted({(k[1], k[2]) for k in med if k[0].startswith("dpd")}):
+    pick = lambda want: max((v, k) for k, v in med.items() if k[0].startswith("dpd") and (k[1], k[2]) == (n, threads) and want(k[3]))
+    lv, lk = pick(lambda code: code.startswith("lammps"))
+    dv, dk = pick(lambda code: code == "dpdem")
+    print(f"| {n} | {threads} | {lv:.3f} ({lk[0]}, {lk[3]}) | {dv:.3f} ({dk[0]}) | {dv / lv:.2f}x |")
+print()
 for (case, n, threads), b in sorted(memory.items()):
     print(f"dpdem heap bytes per particle, {case} N = {n}, {threads} thread(s): {b:.0f}")
 PY

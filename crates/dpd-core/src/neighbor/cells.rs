@@ -1,10 +1,11 @@
-//! Linked cells: particles binned into cells of edge at least radius / reach, so every partner
-//! of a particle lies within `reach` cells of its own along each axis.
+//! Linked cells: particles binned into cells of edge at least the search radius, so every
+//! partner of a particle lies in its own cell or one of the 26 around it.
 //!
 //! The stencil is scanned in *strips*: the cells of one (y, z) row that a particle's stencil
-//! covers are consecutive in memory, so each strip is one contiguous range of particles. With
-//! reach 2 (cells of about half the radius) a row particle scans 13 strips covering about 58 %
-//! of the volume a 27-cell stencil of radius-sized cells covers.
+//! covers are consecutive in memory, so each strip is one contiguous range of particles; the
+//! forward half stencil is 5 strips. Cells of half the radius (13 strips scanning 58 % of the
+//! volume) were measured slower for the DPD fluid: at ρ = 3 they hold about one particle, and
+//! the per-strip work outweighs the candidates saved (docs/performance.md).
 
 use super::{ChannelSpec, Groups, PairList};
 use crate::domain::Domain;
@@ -149,25 +150,17 @@ impl CellList {
         &self.members
     }
 
-    /// The cell edge [`CellList::build`] uses for a search radius: radius / 2 when every periodic
-    /// axis holds at least 5 such cells, else the radius itself.
-    pub fn cell_size(domain: &Domain, radius: f64) -> f64 {
-        radius / Self::stencil_reach(domain, radius).0 as f64
+    /// The cell edge [`CellList::build`] uses for a search radius: the radius itself (cells grow
+    /// to fill the box).
+    pub fn cell_size(_domain: &Domain, radius: f64) -> f64 {
+        radius
     }
 
-    /// Stencil reach in cells, and whether offsets alias on some periodic axis. Reach 2 needs 5
-    /// cells along every periodic axis, reach 1 needs 3; with fewer, -1 and +1 reach the same
-    /// cell, and the search visits each neighbouring cell once with the minimum image and j > i.
-    fn stencil_reach(domain: &Domain, radius: f64) -> (usize, bool) {
-        let cells_along = |k: usize, reach: f64| (domain.lengths()[k] * reach / radius).floor() as usize;
-        let fits = |reach: usize| (0..3).all(|k| !domain.is_periodic(k) || cells_along(k, reach as f64) > 2 * reach);
-        if fits(2) {
-            (2, false)
-        } else if fits(1) {
-            (1, false)
-        } else {
-            (1, true)
-        }
+    /// Whether stencil offsets alias on some periodic axis: with fewer than 3 cells along it,
+    /// -1 and +1 reach the same cell, and the search visits each neighbouring cell once with the
+    /// minimum image and j > i.
+    fn aliased(domain: &Domain, radius: f64) -> bool {
+        (0..3).any(|k| domain.is_periodic(k) && (domain.lengths()[k] / radius).floor() < 3.0)
     }
 
     /// Builds the list of pairs of `spec` closer than `radius` (the Verlet list passes
@@ -181,8 +174,8 @@ impl CellList {
         radius: f64,
         out: &mut PairList,
     ) {
-        let (reach, aliased) = Self::stencil_reach(domain, radius);
-        self.bin(positions, domain, radius / reach as f64, |i| spec.in_second(species[i]));
+        let (reach, aliased) = (1, Self::aliased(domain, radius));
+        self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
         let within = matches!(spec.groups, Groups::Within(_));
         let half = within && !aliased;
         let search = Search {
@@ -190,7 +183,7 @@ impl CellList {
             species,
             positions,
             domain,
-            reach: reach as i32,
+            reach,
             half,
             aliased,
             // Without the half stencil, a within-group pair is seen from both sides: keep j > i.
@@ -249,7 +242,11 @@ impl CellList {
                 let ci = self.cell_coords(domain, xi);
                 let cell = self.cell_index(ci);
                 if cell != cached_cell {
-                    self.stencil_strips(domain, ci, reach, half, aliased, &mut out.strips);
+                    if aliased {
+                        self.stencil_strips(domain, ci, reach, half, aliased, &mut out.strips);
+                    } else {
+                        self.unaliased_strips(domain, ci, reach, half, &mut out.strips);
+                    }
                     cached_cell = cell;
                 }
                 for strip in &out.strips {
@@ -280,6 +277,72 @@ impl CellList {
             out.ends.push(len as u32);
         }
         out.len = len;
+    }
+
+    /// The strips of [`CellList::stencil_strips`] when offsets do not alias (every periodic axis
+    /// holds more than 2 · reach cells), in the same order: each axis then wraps at most once, so
+    /// a comparison finds the wrap and each row is one strip, or two where it crosses a periodic
+    /// x boundary. This is the common case, and it runs for nearly every row particle (cells hold
+    /// about one particle).
+    fn unaliased_strips(&self, domain: &Domain, c: [usize; 3], reach: i32, half: bool, out: &mut Vec<Strip>) {
+        out.clear();
+        let len = domain.lengths();
+        let m = self.dims[0] as i32;
+        let cx = c[0] as i32;
+        for dz in -reach..=reach {
+            for dy in -reach..=reach {
+                if half && !(dz > 0 || (dz == 0 && dy >= 0)) {
+                    continue;
+                }
+                let (Some((y, sy)), Some((z, sz))) =
+                    (self.step_axis(domain, 1, c[1], dy), self.step_axis(domain, 2, c[2], dz))
+                else {
+                    continue;
+                };
+                let own_row = half && dz == 0 && dy == 0;
+                let (mut lo, mut hi) = (cx + if own_row { 0 } else { -reach }, cx + reach);
+                let shift = |sx: i32| Vec3::new(sx as f64 * len.x, sy as f64 * len.y, sz as f64 * len.z);
+                let mut push = |x0: i32, x1: i32, sx: i32| {
+                    out.push(Strip {
+                        first: self.cell_index([x0 as usize, y, z]),
+                        last: self.cell_index([x1 as usize, y, z]),
+                        shift: shift(sx),
+                        after_self: own_row && x0 == cx && sx == 0,
+                    })
+                };
+                if !domain.is_periodic(0) {
+                    (lo, hi) = (lo.max(0), hi.min(m - 1));
+                    if lo <= hi {
+                        push(lo, hi, 0);
+                    }
+                } else if lo < 0 {
+                    push(lo + m, m - 1, -1);
+                    push(0, hi, 0);
+                } else if hi >= m {
+                    push(lo, m - 1, 0);
+                    push(0, hi - m, 1);
+                } else {
+                    push(lo, hi, 0);
+                }
+            }
+        }
+    }
+
+    /// Cell coordinate `c + d` along `axis` (|d| below the axis's cell count) with its image
+    /// count, or `None` past a closed face.
+    #[inline(always)]
+    fn step_axis(&self, domain: &Domain, axis: usize, c: usize, d: i32) -> Option<(usize, i32)> {
+        let m = self.dims[axis] as i32;
+        let v = c as i32 + d;
+        if (0..m).contains(&v) {
+            Some((v as usize, 0))
+        } else if !domain.is_periodic(axis) {
+            None
+        } else if v < 0 {
+            Some(((v + m) as usize, -1))
+        } else {
+            Some(((v - m) as usize, 1))
+        }
     }
 
     /// The strips of the stencil of cell `c`: every (y, z) row offset within `reach` (the forward
