@@ -32,6 +32,9 @@ pub struct CellList {
     cell_start: Vec<u32>,
     members: Vec<u32>,
     member_positions: Vec<Vec3>,
+    /// The particles were binned in storage order and inside the box: `member_positions` is
+    /// empty and the positions themselves are scanned.
+    in_order: bool,
     slot_of: Vec<u32>,
     /// Next free slot of each cell while binning.
     fill: Vec<u32>,
@@ -115,8 +118,6 @@ impl CellList {
         let binned = self.cell_start[cells] as usize;
         self.members.clear();
         self.members.resize(binned, 0);
-        self.member_positions.clear();
-        self.member_positions.resize(binned, Vec3::ZERO);
         self.fill.clear();
         self.fill.extend_from_slice(&self.cell_start[..cells]);
         for i in 0..n {
@@ -125,7 +126,6 @@ impl CellList {
                 let slot = self.fill[c as usize] as usize;
                 self.fill[c as usize] += 1;
                 self.members[slot] = i as u32;
-                self.member_positions[slot] = domain.wrap(positions[i]);
                 self.slot_of[i] = slot as u32;
             }
         }
@@ -176,6 +176,20 @@ impl CellList {
     ) {
         let (reach, aliased) = (1, Self::aliased(domain, radius));
         self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
+        // Particles already stored cell by cell and inside the box (as the Verlet list leaves
+        // them after its re-sort) are scanned in place; otherwise from binned copies.
+        let n = positions.len();
+        self.in_order = self.members.len() == n
+            && self.members.iter().enumerate().all(|(k, &i)| k == i as usize)
+            && positions.iter().all(|&x| domain.wrap(x) == x);
+        self.member_positions.clear();
+        if !self.in_order {
+            let members = &self.members;
+            members
+                .par_iter()
+                .map(|&i| domain.wrap(positions[i as usize]))
+                .collect_into_vec(&mut self.member_positions);
+        }
         let within = matches!(spec.groups, Groups::Within(_));
         let half = within && !aliased;
         let search = Search {
@@ -190,7 +204,6 @@ impl CellList {
             ordered: within && !half,
             radius_squared: radius * radius,
         };
-        let n = positions.len();
         // Rows are independent, so the list does not depend on how they are split: one piece on
         // one thread (straight into the output), several pieces in parallel otherwise.
         let threads = rayon::current_num_threads();
@@ -232,6 +245,7 @@ impl CellList {
     /// Finds the partners of rows `rows` into `out` (row ends relative to the piece).
     fn build_rows(&self, search: &Search<'_>, rows: std::ops::Range<usize>, out: &mut Rows) {
         let Search { spec, species, positions, domain, reach, half, aliased, ordered, radius_squared } = *search;
+        let binned_positions: &[Vec3] = if self.in_order { positions } else { &self.member_positions };
         out.ends.clear();
         let partners = &mut out.partners;
         let mut len = 0;
@@ -266,7 +280,7 @@ impl CellList {
                     }
                     // Branch-free compaction: write every candidate, advance only on a hit.
                     let origin = xi - strip.shift;
-                    for (&x, &j) in self.member_positions[first..last].iter().zip(&self.members[first..last]) {
+                    for (&x, &j) in binned_positions[first..last].iter().zip(&self.members[first..last]) {
                         let d = if aliased { domain.minimum_image(x - origin) } else { x - origin };
                         partners[len] = j;
                         let keep = (d.length_squared() < radius_squared) & (!ordered | (j as usize > i));

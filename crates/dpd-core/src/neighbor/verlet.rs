@@ -91,8 +91,12 @@ impl VerletList {
         for (spec, list) in &mut self.channels {
             self.cells.build(particles.positions(), particles.species(), domain, spec, spec.cutoff + self.skin, list);
         }
+        // The reference positions serve the displacement check; with no skin every update
+        // rebuilds and they are not needed.
         self.reference.clear();
-        self.reference.extend_from_slice(particles.positions());
+        if self.skin > 0.0 {
+            self.reference.extend_from_slice(particles.positions());
+        }
         self.valid = true;
         self.rebuilds += 1;
         Ok(())
