@@ -93,7 +93,7 @@ fn close_scalar(a: f64, b: f64, scale: f64) -> bool {
 }
 
 fn evaluate<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -> PairResult {
-    kernel.evaluate(pair, &mut history.clone())
+    kernel.evaluate(pair, &mut { *history })
 }
 
 /// `pair` with the same direction at distance `dist`.

@@ -342,8 +342,9 @@ impl CellList {
         }
     }
 
-    /// Cell coordinate `c + d` along `axis` (|d| below the axis's cell count) with its image
-    /// count, or `None` past a closed face.
+    /// Cell coordinate `c + d` along `axis` with its image count, or `None` past a closed face.
+    /// Every stencil offset wraps at most once: |d| ≤ 1 (the stencil's reach), or, along an
+    /// aliased axis, `c + d` inside the axis.
     #[inline(always)]
     fn step_axis(&self, domain: &Domain, axis: usize, c: usize, d: i32) -> Option<(usize, i32)> {
         let m = self.dims[axis] as i32;
@@ -388,7 +389,7 @@ impl CellList {
                     continue;
                 }
                 let (Some((y, sy)), Some((z, sz))) =
-                    (self.wrap_axis(domain, 1, c[1], dy), self.wrap_axis(domain, 2, c[2], dz))
+                    (self.step_axis(domain, 1, c[1], dy), self.step_axis(domain, 2, c[2], dz))
                 else {
                     continue;
                 };
@@ -397,13 +398,13 @@ impl CellList {
                 // Split the x range into runs that share one wrap.
                 let mut dx = x_from;
                 while dx <= xs.1 {
-                    let Some((x0, sx)) = self.wrap_axis(domain, 0, c[0], dx) else {
+                    let Some((x0, sx)) = self.step_axis(domain, 0, c[0], dx) else {
                         dx += 1;
                         continue;
                     };
                     let mut run_end = dx;
                     while run_end < xs.1 {
-                        match self.wrap_axis(domain, 0, c[0], run_end + 1) {
+                        match self.step_axis(domain, 0, c[0], run_end + 1) {
                             Some((x1, s1)) if s1 == sx && x1 == x0 + (run_end + 1 - dx) as usize => run_end += 1,
                             _ => break,
                         }
@@ -419,21 +420,6 @@ impl CellList {
                     dx = run_end + 1;
                 }
             }
-        }
-    }
-
-    /// Cell coordinate `c + d` along `axis` with its image count, or `None` past a closed face.
-    #[inline(always)]
-    fn wrap_axis(&self, domain: &Domain, axis: usize, c: usize, d: i32) -> Option<(usize, i32)> {
-        let m = self.dims[axis] as i32;
-        let v = c as i32 + d;
-        if (0..m).contains(&v) {
-            Some((v as usize, 0))
-        } else if domain.is_periodic(axis) {
-            let wraps = v.div_euclid(m);
-            Some(((v - wraps * m) as usize, wraps))
-        } else {
-            None
         }
     }
 
