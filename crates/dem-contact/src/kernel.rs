@@ -79,8 +79,21 @@ pub struct ContactForces {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Role {
     None,
-    Grain { density: f64, min_radius: f64, max_radius: f64 },
+    /// `fixed`: held in place ([`dpd_core::ParticleInit::fixed`]), of infinite mass to contacts.
+    Grain {
+        density: f64,
+        min_radius: f64,
+        max_radius: f64,
+        fixed: bool,
+    },
     Wall,
+}
+
+impl Role {
+    /// Whether contacts see this species as immovable (infinite mass): walls and fixed grains.
+    fn immobile(self) -> bool {
+        matches!(self, Role::Wall | Role::Grain { fixed: true, .. })
+    }
 }
 
 /// Linear spring-dashpot contacts between grains (and against walls of a wall species).
@@ -158,7 +171,20 @@ impl DemKernel {
 
     /// Declares `species` grains of mass density `density` (> 0) with radii in
     /// [`min_radius`, `max_radius`] (0 < min ≤ max).
-    pub fn with_grains(mut self, species: Species, density: f64, min_radius: f64, max_radius: f64) -> Result<Self> {
+    pub fn with_grains(self, species: Species, density: f64, min_radius: f64, max_radius: f64) -> Result<Self> {
+        self.declare_grains(species, density, (min_radius, max_radius), false)
+    }
+
+    /// Declares `species` grains held in place (a frozen base, as LAMMPS `fix freeze`): every
+    /// particle of it must be pushed with [`dpd_core::ParticleInit::fixed`]. Contacts see them
+    /// as of infinite mass (m_eff = the other grain's mass, as LAMMPS does for frozen atoms);
+    /// two fixed grains never interact.
+    pub fn with_fixed_grains(self, species: Species, density: f64, min_radius: f64, max_radius: f64) -> Result<Self> {
+        self.declare_grains(species, density, (min_radius, max_radius), true)
+    }
+
+    fn declare_grains(mut self, species: Species, density: f64, radii: (f64, f64), fixed: bool) -> Result<Self> {
+        let (min_radius, max_radius) = radii;
         let k = self.species_index(species)?;
         require_positive("grain density", density)?;
         require_positive("grain min_radius", min_radius)?;
@@ -170,7 +196,7 @@ impl DemKernel {
                 allowed: ">= min_radius",
             });
         }
-        self.roles[k] = Role::Grain { density, min_radius, max_radius };
+        self.roles[k] = Role::Grain { density, min_radius, max_radius, fixed };
         Ok(self)
     }
 
@@ -181,7 +207,8 @@ impl DemKernel {
         Ok(self)
     }
 
-    /// Sets the law between species `a` and `b` (either order; not between two walls).
+    /// Sets the law between species `a` and `b` (either order; not between two immobile species:
+    /// walls or fixed grains).
     pub fn with_law(mut self, a: Species, b: Species, law: ContactLaw) -> Result<Self> {
         let (ka, kb) = (self.species_index(a)?, self.species_index(b)?);
         for (k, s) in [(ka, a), (kb, b)] {
@@ -193,11 +220,11 @@ impl DemKernel {
                 });
             }
         }
-        if self.roles[ka] == Role::Wall && self.roles[kb] == Role::Wall {
+        if self.roles[ka].immobile() && self.roles[kb].immobile() {
             return Err(CoreError::UnknownSpecies {
                 species: b.0,
                 count: self.species_count,
-                context: "a wall-wall contact law (walls do not touch each other)",
+                context: "a contact law between two immobile species (walls and fixed grains do not touch each other)",
             });
         }
         let n = self.species_count as usize;
@@ -206,13 +233,14 @@ impl DemKernel {
         Ok(self)
     }
 
-    /// Sets `law` for every pair of declared species (grain-grain and grain-wall).
+    /// Sets `law` for every pair of declared species (grain-grain and grain-wall; none between
+    /// two immobile species).
     pub fn with_law_for_all(mut self, law: ContactLaw) -> Result<Self> {
         for a in 0..self.species_count {
             for b in a..self.species_count {
                 let (ra, rb) = (self.roles[a as usize], self.roles[b as usize]);
                 let declared = ra != Role::None && rb != Role::None;
-                if declared && !(ra == Role::Wall && rb == Role::Wall) {
+                if declared && !(ra.immobile() && rb.immobile()) {
                     self = self.with_law(Species(a), Species(b), law)?;
                 }
             }
@@ -295,8 +323,8 @@ impl DemKernel {
     /// radius) or a lightest grain and a wall.
     pub fn stable_time_step(&self) -> Result<f64> {
         let lightest = |s: usize| match self.roles[s] {
+            Role::Grain { fixed: true, .. } | Role::Wall => Ok(Some([f64::INFINITY; 2])),
             Role::Grain { density, min_radius, .. } => sphere_mass(min_radius, density).map(|m| Some([m, m])),
-            Role::Wall => Ok(Some([f64::INFINITY; 2])),
             Role::None => Ok(None),
         };
         let masses = (0..self.roles.len()).map(lightest).collect::<Result<Vec<_>>>()?;
@@ -350,8 +378,11 @@ impl DemKernel {
             }
         };
         let normal = pair.r / pair.dist;
-        let m_eff = if pair.j.mass == f64::INFINITY {
+        // A law exists only when at least one side is mobile (see `with_law`).
+        let m_eff = if pair.j.mass == f64::INFINITY || self.roles[pair.j.species.index()].immobile() {
             pair.i.mass
+        } else if self.roles[pair.i.species.index()].immobile() {
+            pair.j.mass
         } else {
             pair.i.mass * pair.j.mass / (pair.i.mass + pair.j.mass)
         };
@@ -414,13 +445,17 @@ impl DemKernel {
         }
     }
 
-    /// Checks radii; returns the two lightest masses per species (walls: ∞).
+    /// Checks radii and that fixed species hold exactly the fixed grains; returns the two
+    /// lightest masses per species (walls and fixed grains: ∞).
     fn check_grains(&self, particles: &Particles) -> Result<Vec<Option<[f64; 2]>>> {
         let mut lightest: Vec<Option<[f64; 2]>> =
-            self.roles.iter().map(|r| (*r == Role::Wall).then_some([f64::INFINITY; 2])).collect();
+            self.roles.iter().map(|r| r.immobile().then_some([f64::INFINITY; 2])).collect();
         for i in 0..particles.len() {
             let s = particles.species()[i].index();
-            let Some(&Role::Grain { min_radius, max_radius, .. }) = self.roles.get(s) else { continue };
+            let Some(&Role::Grain { min_radius, max_radius, fixed, .. }) = self.roles.get(s) else { continue };
+            if fixed != particles.is_fixed(i) {
+                return Err(CoreError::FixedGrain { id: particles.ids()[i], species: s as u16, declared_fixed: fixed });
+            }
             let radius = particles.radii()[i];
             if !(radius >= min_radius && radius <= max_radius) {
                 return Err(CoreError::GrainRadius {
@@ -430,6 +465,9 @@ impl DemKernel {
                     max: max_radius,
                 });
             }
+            if fixed {
+                continue;
+            }
             let m = particles.masses()[i];
             let [first, second] = lightest[s].unwrap_or([f64::INFINITY; 2]);
             lightest[s] = Some(if m < first { [m, first] } else { [first, second.min(m)] });
@@ -437,25 +475,101 @@ impl DemKernel {
         Ok(lightest)
     }
 
+    /// The first pair (in storage order of the lower index) that overlaps more than the
+    /// allowed fraction of the smaller diameter, found through a sorted grid of cells as wide as
+    /// the largest diameter: O(N log N) in the grains.
     fn check_overlaps(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
-        let grains: Vec<usize> = (0..particles.len())
-            .filter(|&i| matches!(self.roles.get(particles.species()[i].index()), Some(Role::Grain { .. })))
-            .collect();
         let (x, r, s) = (particles.positions(), particles.radii(), particles.species());
-        for (k, &i) in grains.iter().enumerate() {
-            for &j in &grains[k + 1..] {
-                if self.law(s[i], s[j]).is_none() {
-                    continue;
-                }
-                let overlap = r[i] + r[j] - ctx.domain.minimum_image(x[i] - x[j]).length();
-                let limit = self.max_initial_overlap * 2.0 * r[i].min(r[j]);
-                if overlap > limit {
-                    let (a, b) = (particles.ids()[i], particles.ids()[j]);
-                    return Err(CoreError::InitialOverlap { a: a.min(b), b: a.max(b), overlap, limit });
+        let is_grain = |i: usize| matches!(self.roles.get(s[i].index()), Some(Role::Grain { .. }));
+        let reach = 2.0 * (0..self.roles.len()).map(|k| self.radius_limits(k).1).fold(0.0, f64::max);
+        let domain = ctx.domain;
+        let grid = OverlapGrid::new(domain, reach);
+        let mut sorted: Vec<(u64, usize)> =
+            (0..particles.len()).filter(|&i| is_grain(i)).map(|i| (grid.key(x[i]), i)).collect();
+        sorted.sort_unstable();
+        for i in (0..particles.len()).filter(|&i| is_grain(i)) {
+            for key in grid.neighbour_keys(x[i]) {
+                let from = sorted.partition_point(|&(k, _)| k < key);
+                for &(_, j) in sorted[from..].iter().take_while(|&&(k, _)| k == key) {
+                    if j <= i || self.law(s[i], s[j]).is_none() {
+                        continue;
+                    }
+                    let overlap = r[i] + r[j] - domain.minimum_image(x[i] - x[j]).length();
+                    let limit = self.max_initial_overlap * 2.0 * r[i].min(r[j]);
+                    if overlap > limit {
+                        let (a, b) = (particles.ids()[i], particles.ids()[j]);
+                        return Err(CoreError::InitialOverlap { a: a.min(b), b: a.max(b), overlap, limit });
+                    }
                 }
             }
         }
         Ok(())
+    }
+}
+
+/// Cells at least `reach` wide over the domain, for the start-up overlap check: two spheres
+/// closer than `reach` lie in the same or adjacent cells.
+struct OverlapGrid {
+    lo: Vec3,
+    width: Vec3,
+    counts: [u64; 3],
+    periodic: [bool; 3],
+}
+
+impl OverlapGrid {
+    fn new(domain: &dpd_core::Domain, reach: f64) -> Self {
+        let lengths = domain.lengths();
+        // At most 2^20 cells per axis, so a key fits in 60 bits.
+        let count = |axis: usize| ((lengths[axis] / reach.max(f64::MIN_POSITIVE)).floor() as u64).clamp(1, 1 << 20);
+        let counts = [count(0), count(1), count(2)];
+        let width = Vec3::new(lengths.x / counts[0] as f64, lengths.y / counts[1] as f64, lengths.z / counts[2] as f64);
+        Self { lo: domain.lo(), width, counts, periodic: [0, 1, 2].map(|a| domain.is_periodic(a)) }
+    }
+
+    /// The cell of `x` along each axis (wrapped on periodic axes, clamped on closed ones).
+    fn cell(&self, x: Vec3) -> [i64; 3] {
+        [0, 1, 2].map(|a| {
+            let c = ((x[a] - self.lo[a]) / self.width[a]).floor() as i64;
+            let n = self.counts[a] as i64;
+            if self.periodic[a] {
+                c.rem_euclid(n)
+            } else {
+                c.clamp(0, n - 1)
+            }
+        })
+    }
+
+    fn key_of(&self, c: [i64; 3]) -> u64 {
+        (c[0] as u64 * self.counts[1] + c[1] as u64) * self.counts[2] + c[2] as u64
+    }
+
+    fn key(&self, x: Vec3) -> u64 {
+        self.key_of(self.cell(x))
+    }
+
+    /// The keys of the distinct cells adjacent to (and including) the cell of `x`.
+    fn neighbour_keys(&self, x: Vec3) -> Vec<u64> {
+        let centre = self.cell(x);
+        let along = |a: usize| -> Vec<i64> {
+            let n = self.counts[a] as i64;
+            let mut cells: Vec<i64> = (-1..=1)
+                .map(|d| centre[a] + d)
+                .filter_map(|c| if self.periodic[a] { Some(c.rem_euclid(n)) } else { (0..n).contains(&c).then_some(c) })
+                .collect();
+            cells.sort_unstable();
+            cells.dedup();
+            cells
+        };
+        let (cx, cy, cz) = (along(0), along(1), along(2));
+        let mut keys = Vec::with_capacity(27);
+        for &a in &cx {
+            for &b in &cy {
+                for &c in &cz {
+                    keys.push(self.key_of([a, b, c]));
+                }
+            }
+        }
+        keys
     }
 }
 
@@ -490,7 +604,8 @@ impl PairKernel for DemKernel {
     }
 
     /// Checks grain radii against their species' range, the time step against t_c / (min steps
-    /// per contact) of the lightest contact present, and initial overlaps (O(N²) over grains).
+    /// per contact) of the lightest contact present, fixed grains against their species, and
+    /// initial overlaps (through a grid of cells: O(N log N) over grains).
     fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
         let lightest = self.check_grains(particles)?;
         let (limit, context) = self.limit_for_masses(&lightest)?;

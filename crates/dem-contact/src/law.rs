@@ -12,6 +12,9 @@ pub enum NormalDamping {
     Restitution(f64),
     /// A fixed C_n ≥ 0 (force per velocity) for every contact.
     Coefficient(f64),
+    /// C_n = γ_n m_eff with a rate γ_n ≥ 0 (per time): LAMMPS `gran/hooke` and
+    /// `gran/hooke/history`'s `gamma_n`.
+    MassProportional(f64),
 }
 
 /// The linear spring-dashpot law of one species pair (seed Eqs. 12-17).
@@ -49,6 +52,21 @@ impl ContactLaw {
     pub fn with_damping_coefficient(normal_stiffness: f64, normal_damping: f64, friction: f64) -> Result<Self> {
         require_non_negative("normal damping C_n", normal_damping)?;
         Self::build(normal_stiffness, NormalDamping::Coefficient(normal_damping), 0.0, friction)
+    }
+
+    /// A law with normal damping C_n = γ_n m_eff of each contact (rate `damping_rate` = γ_n ≥ 0,
+    /// per time), as LAMMPS `gran/hooke/history`: `pair_style gran/hooke/history k_n NULL γ_n
+    /// NULL μ 1` is `ContactLaw::with_damping_rate(k_n, γ_n, μ)` (k_t = 2/7 k_n, C_t = C_n / 2);
+    /// its damping flag 0 (no tangential damping) adds `.with_tangential_damping(0.0)`.
+    ///
+    /// ```
+    /// use dem_contact::ContactLaw;
+    /// let law = ContactLaw::with_damping_rate(2.0e5, 50.0, 0.5).unwrap();
+    /// assert_eq!(law.normal_damping_for(0.25), 12.5); // γ_n m_eff
+    /// ```
+    pub fn with_damping_rate(normal_stiffness: f64, damping_rate: f64, friction: f64) -> Result<Self> {
+        require_non_negative("normal damping rate gamma_n", damping_rate)?;
+        Self::build(normal_stiffness, NormalDamping::MassProportional(damping_rate), 0.0, friction)
     }
 
     fn build(normal_stiffness: f64, normal_damping: NormalDamping, damping_ratio: f64, friction: f64) -> Result<Self> {
@@ -102,6 +120,7 @@ impl ContactLaw {
         match self.normal_damping {
             NormalDamping::Restitution(_) => 2.0 * self.damping_ratio * (effective_mass * self.normal_stiffness).sqrt(),
             NormalDamping::Coefficient(c) => c,
+            NormalDamping::MassProportional(rate) => rate * effective_mass,
         }
     }
 

@@ -112,6 +112,20 @@ pub enum CoreError {
         /// Largest radius declared for the species.
         max: f64,
     },
+    /// A grain is fixed where its species is mobile in the DEM kernel, or the other way round.
+    #[error(
+        "particle id {id} of species {species} is {}, but the DEM kernel declares the species {} (push the grains of a fixed species, and only those, with ParticleInit::fixed)",
+        if *declared_fixed { "mobile" } else { "fixed" },
+        if *declared_fixed { "fixed (with_fixed_grains)" } else { "mobile (with_grains)" }
+    )]
+    FixedGrain {
+        /// Stable id of the particle.
+        id: u32,
+        /// Its species.
+        species: u16,
+        /// Whether the kernel declares the species fixed.
+        declared_fixed: bool,
+    },
     /// Two particles start overlapping more than a force law allows.
     #[error("particles {a} and {b} start with overlap {overlap}, more than the allowed {limit}")]
     InitialOverlap {

@@ -35,6 +35,8 @@ pub struct ParticleInit {
     pub inertia: Option<f64>,
     /// Angular velocity (ignored when the moment of inertia is 0).
     pub angular_velocity: Vec3,
+    /// Held in place (see [`ParticleInit::fixed`]).
+    pub fixed: bool,
 }
 
 impl ParticleInit {
@@ -48,6 +50,7 @@ impl ParticleInit {
             radius: 0.0,
             inertia: None,
             angular_velocity: Vec3::ZERO,
+            fixed: false,
         }
     }
 
@@ -78,6 +81,15 @@ impl ParticleInit {
     /// Sets the angular velocity (rad per time unit).
     pub fn angular_velocity(mut self, angular_velocity: Vec3) -> Self {
         self.angular_velocity = angular_velocity;
+        self
+    }
+
+    /// Holds the particle in place, as LAMMPS `fix freeze`: it gets zero inverse mass and zero
+    /// inverse moment of inertia, so forces and torques on it neither move nor spin it, while
+    /// force laws still see its mass and radius. Its velocity and angular velocity must be zero
+    /// ([`Particles::push`] refuses others). A frozen base of grains under a flow is the use.
+    pub fn fixed(mut self) -> Self {
+        self.fixed = true;
         self
     }
 
@@ -195,6 +207,21 @@ impl Particles {
         require_positive("mass", init.mass)?;
         require_non_negative("radius", init.radius)?;
         let inertia = require_non_negative("inertia", init.moment_of_inertia())?;
+        if init.fixed {
+            for (field, value) in [
+                ("velocity of a fixed particle", init.velocity),
+                ("angular velocity of a fixed particle", init.angular_velocity),
+            ] {
+                if value != Vec3::ZERO {
+                    return Err(CoreError::OutOfRange {
+                        field,
+                        value: value.length(),
+                        allowed: "0 (fixed particles rest)",
+                    });
+                }
+            }
+        }
+        let mobility = if init.fixed { 0.0 } else { 1.0 };
         if inertia > 0.0 && !self.rotating {
             self.angular_velocities = vec![Vec3::ZERO; self.ids.len()];
             self.torques = vec![Vec3::ZERO; self.ids.len()];
@@ -206,7 +233,7 @@ impl Particles {
             let rotating = inertia > 0.0;
             self.angular_velocities.push(if rotating { init.angular_velocity } else { Vec3::ZERO });
             self.torques.push(Vec3::ZERO);
-            self.inverse_inertias.push(if rotating { 1.0 / inertia } else { 0.0 });
+            self.inverse_inertias.push(if rotating { mobility / inertia } else { 0.0 });
         }
         self.ids.push(id);
         self.species.push(init.species);
@@ -214,7 +241,7 @@ impl Particles {
         self.velocities.push(init.velocity);
         self.forces.push(Vec3::ZERO);
         self.masses.push(init.mass);
-        self.inverse_masses.push(1.0 / init.mass);
+        self.inverse_masses.push(mobility / init.mass);
         self.radii.push(init.radius);
         self.index_of_id.push(self.ids.len() as u32 - 1);
         Ok(id)
@@ -275,9 +302,14 @@ impl Particles {
         &self.masses
     }
 
-    /// Reciprocal masses.
+    /// Reciprocal masses (0 for fixed particles).
     pub fn inverse_masses(&self) -> &[f64] {
         &self.inverse_masses
+    }
+
+    /// Whether the particle at storage index `index` is held in place ([`ParticleInit::fixed`]).
+    pub fn is_fixed(&self, index: usize) -> bool {
+        self.inverse_masses[index] == 0.0
     }
 
     /// Radii.
@@ -394,7 +426,8 @@ impl Particles {
             + bytes(&self.scratch_species)
     }
 
-    /// Checks every particle's state for NaN/inf, non-positive mass and unknown species.
+    /// Checks every particle's state for NaN/inf, non-positive mass, unknown species, and fixed
+    /// particles that were given a velocity.
     pub fn validate(&self) -> Result<()> {
         for i in 0..self.len() {
             let id = self.ids[i];
@@ -405,6 +438,13 @@ impl Particles {
             }
             if !(self.masses[i].is_finite() && self.masses[i] > 0.0) {
                 return Err(CoreError::OutOfRange { field: "mass", value: self.masses[i], allowed: "finite and > 0" });
+            }
+            if self.is_fixed(i) && self.velocities[i] != Vec3::ZERO {
+                return Err(CoreError::OutOfRange {
+                    field: "velocity of a fixed particle",
+                    value: self.velocities[i].length(),
+                    allowed: "0 (fixed particles rest)",
+                });
             }
             if self.species[i].0 >= self.species_count {
                 return Err(CoreError::UnknownSpecies {
@@ -588,5 +628,25 @@ mod tests {
         let mut p = three();
         p.velocities_mut()[1].y = f64::INFINITY;
         assert!(matches!(p.validate(), Err(CoreError::NonFinite { id: 1, field: "velocity", .. })));
+    }
+
+    #[test]
+    fn fixed_particles_have_no_mobility_and_must_rest() {
+        let mut p = Particles::new(1).unwrap();
+        let at = Vec3::new(1.0, 2.0, 3.0);
+        p.push(ParticleInit::new(Species(0), at).radius(0.5).mass(2.0).fixed()).unwrap();
+        p.push(ParticleInit::new(Species(0), at).radius(0.5).mass(2.0)).unwrap();
+        assert!(p.is_fixed(0) && !p.is_fixed(1));
+        assert_eq!((p.inverse_masses()[0], p.inverse_inertias()[0]), (0.0, 0.0));
+        assert_eq!(p.masses()[0], 2.0); // force laws still see the mass
+        assert_eq!(p.inverse_inertias()[1], 1.0 / (0.4 * 2.0 * 0.25));
+        for init in [
+            ParticleInit::new(Species(0), at).velocity(Vec3::X).fixed(),
+            ParticleInit::new(Species(0), at).radius(0.5).angular_velocity(Vec3::Y).fixed(),
+        ] {
+            assert!(matches!(p.push(init), Err(CoreError::OutOfRange { allowed: "0 (fixed particles rest)", .. })));
+        }
+        p.velocities_mut()[0] = Vec3::Z;
+        assert!(matches!(p.validate(), Err(CoreError::OutOfRange { field: "velocity of a fixed particle", .. })));
     }
 }
