@@ -63,9 +63,14 @@ fn key(a: u32, b: u32) -> u64 {
 }
 
 /// Per-slot history of one pair list, re-keyed through stable ids whenever the list is rebuilt.
+///
+/// A slot's value counts only where its `live` flag is set (one byte per slot), so a pair out
+/// of contact costs a flag, not a read and a write of the whole state: most listed pairs of a
+/// granular bed do not touch.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PairHistory<H> {
     buffers: StepBuffers<H>,
+    live: StepBuffers<bool>,
     /// (min id, max id) of every slot of the list the buffers are aligned with.
     keys: Vec<u64>,
     stamp: u64,
@@ -84,6 +89,7 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         let rebuilt = list.stamp() != self.stamp || self.restored.is_some();
         let old_len = self.keys.len();
         self.buffers.begin(step, old_len);
+        self.live.begin(step, old_len);
         if !rebuilt {
             return;
         }
@@ -91,13 +97,7 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         active.clear();
         match self.restored.take() {
             Some(restored) => active.extend(restored),
-            None => active.extend(
-                self.keys
-                    .iter()
-                    .zip(&self.buffers.committed)
-                    .filter(|(_, h)| **h != H::default())
-                    .map(|(&k, &h)| (k, h)),
-            ),
+            None => active.extend(self.committed_entries()),
         }
         active.sort_unstable_by_key(|&(k, _)| k);
         self.keys.clear();
@@ -111,15 +111,35 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
             Ok(pos) => active[pos].1,
             Err(_) => H::default(),
         }));
+        self.live.committed.clear();
+        self.live.committed.extend(self.buffers.committed.iter().map(|h| *h != H::default()));
         self.buffers.current.clear();
         self.buffers.current.resize(self.keys.len(), H::default());
+        self.live.current.clear();
+        self.live.current.resize(self.keys.len(), false);
         self.stamp = list.stamp();
         self.scratch = active;
     }
 
-    /// Committed values (read) and current values (written), one per slot.
-    pub(crate) fn slots(&mut self) -> (&[H], &mut [H]) {
-        (&self.buffers.committed, &mut self.buffers.current)
+    /// The (key, value) of every live committed slot.
+    fn committed_entries(&self) -> impl Iterator<Item = (u64, H)> + '_ {
+        self.keys
+            .iter()
+            .zip(&self.buffers.committed)
+            .zip(&self.live.committed)
+            .filter(|&(_, &live)| live)
+            .map(|((&k, &h), _)| (k, h))
+    }
+
+    /// Committed values and their live flags (read), current values and flags (written), one
+    /// per slot: a value counts only where its flag is set.
+    pub(crate) fn slots(&mut self) -> Slots<'_, H> {
+        Slots {
+            committed: &self.buffers.committed,
+            committed_live: &self.live.committed,
+            current: &mut self.buffers.current,
+            current_live: &mut self.live.current,
+        }
     }
 
     /// The stored contacts as committed before the evaluation of step `step` (returned), sorted.
@@ -127,13 +147,7 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         let entries = match &self.restored {
             Some(restored) => restored.iter().map(|&(k, h)| entry(k, h)).collect(),
             None => {
-                let mut v: Vec<_> = self
-                    .keys
-                    .iter()
-                    .zip(&self.buffers.committed)
-                    .filter(|(_, h)| **h != H::default())
-                    .map(|(&k, &h)| entry(k, h))
-                    .collect();
+                let mut v: Vec<_> = self.committed_entries().map(|(k, h)| entry(k, h)).collect();
                 v.sort_unstable_by_key(|e| (e.low, e.high));
                 v
             }
@@ -145,8 +159,17 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
     pub(crate) fn restore(&mut self, step: u64, entries: &[HistoryEntry<H>]) {
         self.restored = Some(entries.iter().map(|e| (key(e.low, e.high), e.state)).collect());
         self.buffers.restore(step, Vec::new());
+        self.live.restore(step, Vec::new());
         self.keys.clear();
     }
+}
+
+/// The history slots of one evaluation (see [`PairHistory::slots`]).
+pub(crate) struct Slots<'a, H> {
+    pub(crate) committed: &'a [H],
+    pub(crate) committed_live: &'a [bool],
+    pub(crate) current: &'a mut [H],
+    pub(crate) current_live: &'a mut [bool],
 }
 
 fn entry<H>(k: u64, state: H) -> HistoryEntry<H> {

@@ -397,11 +397,13 @@ impl<K: PairKernel> ForceField for PairField<K> {
         let domain = ctx.domain;
         let partners = list.partners();
         let with_torque = !out.torque.is_empty();
-        let (committed, current) = self.history.slots();
+        let slots = self.history.slots();
+        let (committed, committed_live) = (slots.committed, slots.committed_live);
         let forces = DisjointWrites::new(&mut out.force[..n]);
         let torques = DisjointWrites::new(out.torque);
         let sums = DisjointWrites::new(&mut self.block_sums);
-        let current = DisjointWrites::new(current);
+        let current = DisjointWrites::new(slots.current);
+        let current_live = DisjointWrites::new(slots.current_live);
         let stateful = std::mem::size_of::<K::History>() > 0;
         let radius_rule = kernel.radius_cutoff();
         let run_block = |block: usize| {
@@ -429,7 +431,8 @@ impl<K: PairKernel> ForceField for PairField<K> {
                     }
                     if r2 < c2 {
                         let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
-                        let mut state = if stateful { committed[slot] } else { K::History::default() };
+                        let mut state =
+                            if stateful && committed_live[slot] { committed[slot] } else { K::History::default() };
                         let res = evaluate_oriented(kernel, &pair, &mut state);
                         energy += res.energy;
                         virial += res.virial;
@@ -443,12 +446,16 @@ impl<K: PairKernel> ForceField for PairField<K> {
                                 torques.update(j, |t| *t += res.torque_j);
                             }
                             if stateful {
-                                current.update(slot, |h| *h = state);
+                                let live = state != K::History::default();
+                                current_live.update(slot, |l| *l = live);
+                                if live {
+                                    current.update(slot, |h| *h = state);
+                                }
                             }
                         }
                     } else if stateful {
                         // SAFETY: the slot belongs to row i of this block.
-                        unsafe { current.update(slot, |h| *h = K::History::default()) };
+                        unsafe { current_live.update(slot, |l| *l = false) };
                     }
                 }
                 // SAFETY: row i belongs to this block.
