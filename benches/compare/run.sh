@@ -22,13 +22,19 @@ if [ ! -x "$LMP" ]; then
   echo "building LAMMPS with DPD-BASIC, GRANULAR and OPENMP into $BUILD ..." >&2
   LAMMPS_BUILD_DIR=$BUILD bash "$RECIPE" > "$OUT/lammps-build.log" 2>&1
 fi
-cargo build --release --example compare >&2
+cargo build --release --example compare --example compare_chute >&2
 DPDEM=$ROOT/target/release/examples/compare
+CHUTE_DPDEM=$ROOT/target/release/examples/compare_chute
 CHUTE=$(ls -d "$BUILD"/lammps-*/bench | head -1)
 
 # Million particle-steps per second of the timed (last) run of a LAMMPS log.
 lammps_mps() {
   awk '/^Loop time of/ { t = $4; steps = $9; n = $12 } END { printf "%.4f\n", n * steps / t / 1e6 }' "$1"
+}
+
+# Kinetic and rotational energy (thermo columns ke and c_1) of the last thermo line of a log.
+lammps_energies() {
+  awk '/^Loop time of/ { print e; exit } /^ *[0-9]+ +[0-9]+ +[-0-9.e+]+ +[-0-9.e+]+ +[-0-9.e+]+ *$/ { e = $3 " " $4 }' "$1"
 }
 
 # Fluid cases: box edge (N = 3 L^3: 24,000 and 192,000), timed steps, untimed steps, skin.
@@ -58,12 +64,22 @@ for rep in $(seq "$REPEATS"); do
     "$DPDEM" --box "$box" --threads 2 --steps "$nrun" --equilibrate "$neq" --skin "$skin" \
       | python3 -c "import json,sys; d=json.load(sys.stdin); print('dpd@$skin', d['particles'], 2, 'dpdem', round(d['mps'], 4), round(d['bytes_per_particle'], 1))" >> "$results"
   done
-  # LAMMPS's own granular chute (32,000 spheres, gran/hooke/history): dpdem's equivalent
-  # benchmark is not written yet, so this row has LAMMPS alone.
-  (cd "$CHUTE" && "$LMP" -in in.chute -log "$OUT/c1.log" -screen none > /dev/null)
-  echo "chute 32000 1 lammps $(lammps_mps "$OUT/c1.log")" >> "$results"
-  (cd "$CHUTE" && mpirun --allow-run-as-root --oversubscribe -np 2 "$LMP" -in in.chute -log "$OUT/c2.log" -screen none > /dev/null)
-  echo "chute 32000 2 lammps-mpi $(lammps_mps "$OUT/c2.log")" >> "$results"
+  # The granular chute: LAMMPS's bench/in.chute from its data.chute (benches/compare/in.chute
+  # adds only the run lengths) against benches/compare/chute.rs from the same file. The last
+  # fields are the kinetic and rotational energies at the end, a check that both ran one flow.
+  cargs=(-in "$ROOT/benches/compare/in.chute" -var data "$CHUTE/data.chute" -var neq 10 -var nrun 1000 -screen none)
+  OMP_NUM_THREADS=1 "$LMP" "${cargs[@]}" -log "$OUT/c1.log" > /dev/null
+  echo "chute 32000 1 lammps $(lammps_mps "$OUT/c1.log") $(lammps_energies "$OUT/c1.log")" >> "$results"
+  OMP_NUM_THREADS=1 "$LMP" -sf omp -pk omp 1 "${cargs[@]}" -log "$OUT/c4.log" > /dev/null
+  echo "chute 32000 1 lammps-omp $(lammps_mps "$OUT/c4.log") $(lammps_energies "$OUT/c4.log")" >> "$results"
+  mpirun --allow-run-as-root --oversubscribe -np 2 "$LMP" "${cargs[@]}" -log "$OUT/c2.log" > /dev/null < /dev/null
+  echo "chute 32000 2 lammps-mpi $(lammps_mps "$OUT/c2.log") $(lammps_energies "$OUT/c2.log")" >> "$results"
+  OMP_NUM_THREADS=2 "$LMP" -sf omp -pk omp 2 "${cargs[@]}" -log "$OUT/c3.log" > /dev/null
+  echo "chute 32000 2 lammps-omp $(lammps_mps "$OUT/c3.log") $(lammps_energies "$OUT/c3.log")" >> "$results"
+  for threads in 1 2; do
+    "$CHUTE_DPDEM" --data "$CHUTE/data.chute" --threads "$threads" --equilibrate 10 --steps 1000 \
+      | python3 -c "import json,sys; d=json.load(sys.stdin); print('chute', d['particles'], $threads, 'dpdem', round(d['mps'], 4), d['kinetic_energy'], d['rotational_energy'])" >> "$results"
+  done
 done
 
 python3 - "$results" <<'PY'
@@ -71,11 +87,14 @@ import statistics, sys
 from collections import defaultdict
 runs = defaultdict(list)
 memory = {}
+energies = {}
 for line in open(sys.argv[1]):
     f = line.split()
     case, n, threads, code, mps = f[0], int(f[1]), int(f[2]), f[3], float(f[4])
     runs[(case, n, threads, code)].append(mps)
-    if len(f) > 5:
+    if case == "chute" and len(f) > 6:
+        energies[(threads, code)] = (float(f[5]), float(f[6]))
+    elif len(f) > 5:
         memory[(case, n, threads)] = float(f[5])
 med = {k: statistics.median(v) for k, v in runs.items()}
 print("| case (@skin) | N | threads | LAMMPS Mparticle-steps/s | dpdem Mparticle-steps/s | ratio | runs |")
@@ -87,7 +106,7 @@ for (case, n, threads) in sorted({k[:3] for k in med}, key=lambda k: (not k[0].s
     ratio = f"{ours / best:.2f}x" if ours else "n/a"
     label = f"{best:.3f} ({code.replace('lammps-', '') if '-' in code else ('dpd/omp' if case.startswith('dpd') else 'serial')})"
     count = len(runs[(case, n, threads, code)])
-    print(f"| {case} | {n} | {threads} | {label} | {ours:.3f} |" if ours else f"| {case} | {n} | {threads} | {label} | not written yet |", ratio, f"| {count} |")
+    print(f"| {case} | {n} | {threads} | {label} | {ours:.3f} |" if ours else f"| {case} | {n} | {threads} | {label} | no run |", ratio, f"| {count} |")
 print()
 print("Each code at its best skin:")
 print()
@@ -99,6 +118,8 @@ for n, threads in sorted({(k[1], k[2]) for k in med if k[0].startswith("dpd")}):
     dv, dk = pick(lambda code: code == "dpdem")
     print(f"| {n} | {threads} | {lv:.3f} ({lk[0]}, {lk[3]}) | {dv:.3f} ({dk[0]}) | {dv / lv:.2f}x |")
 print()
+for (threads, code), (ke, erot) in sorted(energies.items()):
+    print(f"chute after 1,010 steps, {code} on {threads}: kinetic energy {ke:.2f}, rotational energy {erot:.4f}")
 for (case, n, threads), b in sorted(memory.items()):
     print(f"dpdem heap bytes per particle, {case} N = {n}, {threads} thread(s): {b:.0f}")
 PY
