@@ -78,6 +78,8 @@ pub struct PlaneWalls<K: PairKernel> {
     planes: Vec<Plane>,
     history: Vec<IdHistory<K::History>>,
     max_initial_overlap: f64,
+    /// The kernel's cutoff of each species against the walls (None: it does not touch them).
+    cutoffs: Vec<Option<f64>>,
 }
 
 impl<K: PairKernel> PlaneWalls<K> {
@@ -98,7 +100,8 @@ impl<K: PairKernel> PlaneWalls<K> {
             });
         }
         let history = planes.iter().map(|_| IdHistory::default()).collect();
-        Ok(Self { kernel, species: wall_species, planes, history, max_initial_overlap: INITIAL_OVERLAP })
+        let cutoffs = (0..kernel.species_count()).map(|s| kernel.cutoff(Species(s), wall_species)).collect();
+        Ok(Self { kernel, species: wall_species, planes, history, max_initial_overlap: INITIAL_OVERLAP, cutoffs })
     }
 
     /// Sets the largest overlap with a wall a particle may start with, as a fraction of its
@@ -204,6 +207,8 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
     ) -> Result<()> {
         self.kernel.begin_step(ctx);
         let with_torque = !out.torque.is_empty();
+        // Species that do not touch the walls never get a history, so they are skipped whole.
+        let cutoffs = &self.cutoffs;
         for w in 0..self.planes.len() {
             let plane = self.planes[w];
             let wall = self.wall_site(w);
@@ -211,9 +216,9 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
             history.begin(ctx.step, p.len());
             let buffers = &mut history.buffers;
             for i in 0..p.len() {
+                let Some(Some(cutoff)) = cutoffs.get(p.species[i].index()).copied() else { continue };
                 let id = p.ids[i] as usize;
                 buffers.current[id] = K::History::default();
-                let Some(cutoff) = self.kernel.cutoff(p.species[i], self.species) else { continue };
                 let h = plane.distance(p.positions[i]);
                 if h >= cutoff {
                     continue;
