@@ -1,0 +1,115 @@
+//! The cost of the coupled sedimentation step against the fluid alone, at a chosen fluid count
+//! (issue 6: "the default preset's composition at 200,000 fluid particles").
+//!
+//! The `default` preset (Al 38-45 μm and HDPE 21-28 μm, 5 % each by volume, 480 μm tall, L =
+//! 12.5 μm) with its cross-section widened until the mixed column holds about `--fluid` fluid
+//! particles; stage 1's mixing places grains and fluid; then two simulations from that state
+//! with the same time step and skin: the settling stage as the workflow builds it (DPD fluid,
+//! solid-fluid forces, DEM contacts and walls, the fluid walls at top and bottom, buoyant
+//! gravity; the mean-force correction left out: it needs the calibration runs and is a
+//! grain-grain table of a few hundred pairs) and the same fluid particles alone (DPD and the
+//! fluid walls). Both run `--equilibrate` untimed steps, then `--steps` timed ones.
+//!
+//! ```text
+//! cargo run --release --example compare_column -- --fluid 200000 --threads 1
+//! ```
+//!
+//! Prints one JSON line with both costs per step, their ratio, and the counts.
+
+use std::time::Instant;
+
+use clap::Parser;
+use dpdem::prelude::*;
+use dpdem::sedimentation::model::{self, Stage};
+use dpdem::sedimentation::{mixing, presets, Plan, Scenario};
+
+#[derive(Parser, Debug)]
+#[command(about = "Per-step cost of a sedimentation column against its fluid alone")]
+struct Args {
+    /// Fluid particles wanted (the cross-section is scaled to hold about this many).
+    #[arg(long, default_value_t = 200_000)]
+    fluid: usize,
+    /// Worker threads.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Untimed steps first.
+    #[arg(long, default_value_t = 50)]
+    equilibrate: u64,
+    /// Timed steps.
+    #[arg(long, default_value_t = 200)]
+    steps: u64,
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
+    pool.install(|| run(&args)).map_err(|e| e as Box<dyn std::error::Error>)
+}
+
+/// Seconds per step over `steps` steps after `equilibrate` untimed ones.
+fn seconds_per_step(sim: &mut Simulation, equilibrate: u64, steps: u64) -> Result<f64, SimError> {
+    sim.run(equilibrate)?;
+    let start = Instant::now();
+    sim.run(steps)?;
+    Ok(start.elapsed().as_secs_f64() / steps as f64)
+}
+
+/// The plan, the box and the mixed particles of `scenario`.
+fn column(scenario: &Scenario) -> dpdem::sedimentation::Result<(Plan, Domain, (Particles, mixing::MixingReport))> {
+    let plan = Plan::new(scenario)?;
+    let domain = mixing::domain(scenario, &plan)?;
+    let mixed = mixing::mix(scenario, &plan)?;
+    Ok((plan, domain, mixed))
+}
+
+fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let mut scenario = presets::preset("default")?;
+    // Widen the cross-section until the mixed column holds about the fluid count wanted: the
+    // count grows with the area (the grains and their fluid-free shells are a fixed fraction).
+    let (mut plan, mut domain, (mut particles, mut report)) = column(&scenario)?;
+    for _ in 0..2 {
+        let widen = (args.fluid as f64 / report.fluid_particles as f64).sqrt();
+        if (widen - 1.0).abs() < 0.01 {
+            break;
+        }
+        for side in &mut scenario.container.cross_section {
+            *side *= widen;
+        }
+        (plan, domain, (particles, report)) = column(&scenario)?;
+    }
+    let grains: usize = report.grains.iter().sum();
+    eprintln!("column {:?}: {} fluid particles, {grains} grains", plan.edges, report.fluid_particles);
+
+    let mut coupled = model::simulation(&scenario, &plan, &[], particles.clone(), domain.clone(), Stage::Settle, 0)?;
+    let dt = coupled.scheme().dt();
+    let coupled_cost = seconds_per_step(&mut coupled, args.equilibrate, args.steps)?;
+
+    let mut fluid_only = Particles::new(particles.species_count())?;
+    for i in (0..particles.len()).filter(|&i| particles.species()[i] == mixing::FLUID) {
+        fluid_only
+            .push(ParticleInit::new(mixing::FLUID, particles.positions()[i]).velocity(particles.velocities()[i]))?;
+    }
+    let f = &plan.fluid;
+    let fluids = SpeciesSet::of(&[mixing::FLUID]);
+    let dpd = DpdKernel::new(particles.species_count(), f.kt)?.with_pair(
+        mixing::FLUID,
+        mixing::FLUID,
+        DpdPair::new(f.repulsion, f.gamma, 1.0)?,
+    )?;
+    let mut alone = Simulation::builder(fluid_only, domain)
+        .seed(scenario.seed)
+        .time_step(dt)
+        .reflect_at_closed_faces(Reflection::BounceBack)
+        .force(PairField::new(dpd)?)
+        .force(FluidWall::new(2, fluids, f.repulsion, f.density, 1.0)?)
+        .build()?;
+    let alone_cost = seconds_per_step(&mut alone, args.equilibrate, args.steps)?;
+    let out = serde_json::json!({
+        "case": "sedimentation_column", "threads": args.threads, "steps": args.steps, "dt": dt,
+        "edges": plan.edges, "fluid_particles": report.fluid_particles, "grains": grains,
+        "coupled_seconds_per_step": coupled_cost, "fluid_alone_seconds_per_step": alone_cost,
+        "ratio": coupled_cost / alone_cost,
+    });
+    println!("{out}");
+    Ok(())
+}
