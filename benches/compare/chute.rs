@@ -101,6 +101,23 @@ fn read_data(path: &std::path::Path) -> Result<(Vec<Atom>, Vec3, Vec3), Box<dyn 
     Ok((atoms.ok_or("atom ids are not 1..N")?, lo, hi))
 }
 
+/// Grain pairs that touch (centres closer than the sum of the radii).
+fn contacts(sim: &Simulation) -> usize {
+    let (p, domain) = (sim.particles(), sim.domain());
+    let list = sim.neighbor().pairs(dpdem::core::ChannelId(0));
+    (0..list.particle_count())
+        .map(|i| {
+            let row = &list.partners()[list.row(i)];
+            row.iter()
+                .filter(|&&j| {
+                    let j = j as usize;
+                    domain.minimum_image(p.positions()[i] - p.positions()[j]).length() < p.radii()[i] + p.radii()[j]
+                })
+                .count()
+        })
+        .sum()
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
@@ -161,6 +178,8 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         "total_steps": sim.step(), "seconds": seconds,
         "mps": (n as f64 * args.steps as f64) / seconds / 1e6,
         "rebuilds": sim.neighbor().rebuild_count() - rebuilds,
+        "listed_pairs": sim.neighbor().pairs(dpdem::core::ChannelId(0)).len(),
+        "contacts": contacts(&sim),
         "kinetic_energy": sim.particles().kinetic_energy(),
         "rotational_energy": sim.particles().rotational_energy(),
         "state_hash": format!("{:016x}", sim.particles().state_hash()),
