@@ -62,16 +62,28 @@ fn key(a: u32, b: u32) -> u64 {
     ((a.min(b) as u64) << 32) | a.max(b) as u64
 }
 
+/// No state in this slot (no contact).
+pub(crate) const NONE: u32 = u32::MAX;
+
 /// Per-slot history of one pair list, re-keyed through stable ids whenever the list is rebuilt.
 ///
-/// A slot's value counts only where its `live` flag is set (one byte per slot), so a pair out
-/// of contact costs a flag, not a read and a write of the whole state: most listed pairs of a
-/// granular bed do not touch.
+/// Only live states are stored: each block of rows of the list ([`PairList::BLOCK`]) keeps the
+/// states of its slots in contact densely, in slot order, and every slot holds the position of
+/// its state in its block's array (or [`NONE`]). A pair out of contact thus costs four bytes
+/// read and written in sequence, and a contact's state is read and written in sequence too,
+/// where a full per-slot array would be touched at scattered places (most listed pairs of a
+/// granular bed do not touch).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PairHistory<H> {
-    buffers: StepBuffers<H>,
-    live: StepBuffers<bool>,
-    /// (min id, max id) of every slot of the list the buffers are aligned with.
+    committed_index: Vec<u32>,
+    current_index: Vec<u32>,
+    committed_values: Vec<Vec<H>>,
+    current_values: Vec<Vec<H>>,
+    /// The step the current values belong to.
+    step: Option<u64>,
+    /// First slot of each block of the list the slots are aligned with, and the slot count.
+    block_starts: Vec<usize>,
+    /// (min id, max id) of every slot of the list the slots are aligned with.
     keys: Vec<u64>,
     stamp: u64,
     /// Contacts from a restart, to be placed at the next evaluation.
@@ -86,13 +98,23 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         if std::mem::size_of::<H>() == 0 {
             return;
         }
-        let rebuilt = list.stamp() != self.stamp || self.restored.is_some();
-        let old_len = self.keys.len();
-        self.buffers.begin(step, old_len);
-        self.live.begin(step, old_len);
-        if !rebuilt {
-            return;
+        if self.step.is_some_and(|s| s != step) {
+            std::mem::swap(&mut self.committed_index, &mut self.current_index);
+            std::mem::swap(&mut self.committed_values, &mut self.current_values);
         }
+        self.step = Some(step);
+        let rebuilt = list.stamp() != self.stamp || self.restored.is_some();
+        if rebuilt {
+            self.realign(list, ids);
+        }
+        let (slots, blocks) = (self.keys.len(), self.block_starts.len().saturating_sub(1));
+        self.current_index.resize(slots, NONE);
+        self.current_values.resize_with(blocks, Vec::new);
+        self.current_values.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Aligns the committed states with the slots of the rebuilt `list`.
+    fn realign(&mut self, list: &PairList, ids: &[u32]) {
         let mut active = std::mem::take(&mut self.scratch);
         active.clear();
         match self.restored.take() {
@@ -100,45 +122,51 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
             None => active.extend(self.committed_entries()),
         }
         active.sort_unstable_by_key(|&(k, _)| k);
+        let n = list.particle_count();
+        let blocks = n.div_ceil(PairList::BLOCK);
         self.keys.clear();
-        for i in 0..list.particle_count() {
-            for &j in &list.partners()[list.row(i)] {
-                self.keys.push(key(ids[i], ids[j as usize]));
+        self.block_starts.clear();
+        self.committed_index.clear();
+        self.committed_values.resize_with(blocks, Vec::new);
+        for (b, values) in self.committed_values.iter_mut().enumerate() {
+            values.clear();
+            self.block_starts.push(self.keys.len());
+            for i in b * PairList::BLOCK..((b + 1) * PairList::BLOCK).min(n) {
+                for &j in &list.partners()[list.row(i)] {
+                    let k = key(ids[i], ids[j as usize]);
+                    self.keys.push(k);
+                    self.committed_index.push(match active.binary_search_by_key(&k, |&(a, _)| a) {
+                        Ok(pos) => {
+                            values.push(active[pos].1);
+                            values.len() as u32 - 1
+                        }
+                        Err(_) => NONE,
+                    });
+                }
             }
         }
-        self.buffers.committed.clear();
-        self.buffers.committed.extend(self.keys.iter().map(|k| match active.binary_search_by_key(k, |&(a, _)| a) {
-            Ok(pos) => active[pos].1,
-            Err(_) => H::default(),
-        }));
-        self.live.committed.clear();
-        self.live.committed.extend(self.buffers.committed.iter().map(|h| *h != H::default()));
-        self.buffers.current.clear();
-        self.buffers.current.resize(self.keys.len(), H::default());
-        self.live.current.clear();
-        self.live.current.resize(self.keys.len(), false);
+        self.block_starts.push(self.keys.len());
         self.stamp = list.stamp();
         self.scratch = active;
     }
 
-    /// The (key, value) of every live committed slot.
+    /// The (key, value) of every committed contact.
     fn committed_entries(&self) -> impl Iterator<Item = (u64, H)> + '_ {
-        self.keys
-            .iter()
-            .zip(&self.buffers.committed)
-            .zip(&self.live.committed)
-            .filter(|&(_, &live)| live)
-            .map(|((&k, &h), _)| (k, h))
+        self.block_starts.windows(2).zip(&self.committed_values).flat_map(move |(range, values)| {
+            (range[0]..range[1]).filter_map(move |slot| {
+                let k = *self.committed_index.get(slot)?;
+                (k != NONE).then(|| (self.keys[slot], values[k as usize]))
+            })
+        })
     }
 
-    /// Committed values and their live flags (read), current values and flags (written), one
-    /// per slot: a value counts only where its flag is set.
+    /// The committed states (read) and the current ones (written), per slot and per block.
     pub(crate) fn slots(&mut self) -> Slots<'_, H> {
         Slots {
-            committed: &self.buffers.committed,
-            committed_live: &self.live.committed,
-            current: &mut self.buffers.current,
-            current_live: &mut self.live.current,
+            committed_index: &self.committed_index,
+            committed_values: &self.committed_values,
+            current_index: &mut self.current_index,
+            current_values: &mut self.current_values,
         }
     }
 
@@ -152,24 +180,29 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
                 v
             }
         };
-        (self.buffers.step(), entries)
+        (self.step, entries)
     }
 
     /// Restores contacts exported by [`PairHistory::export`] for `step`.
     pub(crate) fn restore(&mut self, step: u64, entries: &[HistoryEntry<H>]) {
         self.restored = Some(entries.iter().map(|e| (key(e.low, e.high), e.state)).collect());
-        self.buffers.restore(step, Vec::new());
-        self.live.restore(step, Vec::new());
+        self.step = Some(step);
         self.keys.clear();
+        self.block_starts.clear();
+        self.committed_index.clear();
+        self.current_index.clear();
     }
 }
 
-/// The history slots of one evaluation (see [`PairHistory::slots`]).
+/// The history slots of one evaluation (see [`PairHistory::slots`]): slot `s` of a row in block
+/// `b` has the committed state `committed_values[b][committed_index[s]]` unless its index is
+/// [`NONE`]; the evaluation pushes each slot's new state (when not default) onto
+/// `current_values[b]` and sets `current_index[s]` to its position, or to [`NONE`].
 pub(crate) struct Slots<'a, H> {
-    pub(crate) committed: &'a [H],
-    pub(crate) committed_live: &'a [bool],
-    pub(crate) current: &'a mut [H],
-    pub(crate) current_live: &'a mut [bool],
+    pub(crate) committed_index: &'a [u32],
+    pub(crate) committed_values: &'a [Vec<H>],
+    pub(crate) current_index: &'a mut [u32],
+    pub(crate) current_values: &'a mut [Vec<H>],
 }
 
 fn entry<H>(k: u64, state: H) -> HistoryEntry<H> {

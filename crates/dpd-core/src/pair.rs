@@ -398,16 +398,17 @@ impl<K: PairKernel> ForceField for PairField<K> {
         let partners = list.partners();
         let with_torque = !out.torque.is_empty();
         let slots = self.history.slots();
-        let (committed, committed_live) = (slots.committed, slots.committed_live);
+        let (committed_index, committed_values) = (slots.committed_index, slots.committed_values);
         let forces = DisjointWrites::new(&mut out.force[..n]);
         let torques = DisjointWrites::new(out.torque);
         let sums = DisjointWrites::new(&mut self.block_sums);
-        let current = DisjointWrites::new(slots.current);
-        let current_live = DisjointWrites::new(slots.current_live);
+        let current_index = DisjointWrites::new(slots.current_index);
+        let current_values = DisjointWrites::new(slots.current_values);
         let stateful = std::mem::size_of::<K::History>() > 0;
         let radius_rule = kernel.radius_cutoff();
         let run_block = |block: usize| {
             let (mut energy, mut virial) = (0.0, 0.0);
+            let committed = committed_values.get(block).map_or(&[][..], Vec::as_slice);
             for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
                 let row = list.row(i);
                 if row.is_empty() {
@@ -431,8 +432,10 @@ impl<K: PairKernel> ForceField for PairField<K> {
                     }
                     if r2 < c2 {
                         let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
-                        let mut state =
-                            if stateful && committed_live[slot] { committed[slot] } else { K::History::default() };
+                        let mut state = match committed_index.get(slot) {
+                            Some(&k) if stateful && k != crate::history::NONE => committed[k as usize],
+                            _ => K::History::default(),
+                        };
                         let res = evaluate_oriented(kernel, &pair, &mut state);
                         energy += res.energy;
                         virial += res.virial;
@@ -446,16 +449,19 @@ impl<K: PairKernel> ForceField for PairField<K> {
                                 torques.update(j, |t| *t += res.torque_j);
                             }
                             if stateful {
-                                let live = state != K::History::default();
-                                current_live.update(slot, |l| *l = live);
-                                if live {
-                                    current.update(slot, |h| *h = state);
+                                let mut k = crate::history::NONE;
+                                if state != K::History::default() {
+                                    current_values.update(block, |values| {
+                                        k = values.len() as u32;
+                                        values.push(state);
+                                    });
                                 }
+                                current_index.update(slot, |index| *index = k);
                             }
                         }
                     } else if stateful {
                         // SAFETY: the slot belongs to row i of this block.
-                        unsafe { current_live.update(slot, |l| *l = false) };
+                        unsafe { current_index.update(slot, |index| *index = crate::history::NONE) };
                     }
                 }
                 // SAFETY: row i belongs to this block.
