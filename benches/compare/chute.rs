@@ -172,6 +172,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let start = Instant::now();
     sim.run(args.steps)?;
     let seconds = start.elapsed().as_secs_f64();
+    eprintln!("{}", sim.timings());
     let n = sim.particles().len();
     let out = serde_json::json!({
         "case": "chute", "particles": n, "threads": args.threads, "steps": args.steps,

@@ -14,7 +14,8 @@
 //! cargo run --release --example compare_column -- --fluid 200000 --threads 1
 //! ```
 //!
-//! Prints one JSON line with both costs per step, their ratio, and the counts.
+//! Prints one JSON line with both costs per step, their ratio, and the counts; stderr gets where
+//! each run's time went (`Simulation::timings`, untimed steps included).
 
 use std::time::Instant;
 
@@ -83,6 +84,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let mut coupled = model::simulation(&scenario, &plan, &[], particles.clone(), domain.clone(), Stage::Settle, 0)?;
     let dt = coupled.scheme().dt();
     let coupled_cost = seconds_per_step(&mut coupled, args.equilibrate, args.steps)?;
+    eprintln!("coupled: {}", coupled.timings());
 
     let mut fluid_only = Particles::new(particles.species_count())?;
     for i in (0..particles.len()).filter(|&i| particles.species()[i] == mixing::FLUID) {
@@ -104,6 +106,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .force(FluidWall::new(2, fluids, f.repulsion, f.density, 1.0)?)
         .build()?;
     let alone_cost = seconds_per_step(&mut alone, args.equilibrate, args.steps)?;
+    eprintln!("fluid alone: {}", alone.timings());
     let out = serde_json::json!({
         "case": "sedimentation_column", "threads": args.threads, "steps": args.steps, "dt": dt,
         "edges": plan.edges, "fluid_particles": report.fluid_particles, "grains": grains,

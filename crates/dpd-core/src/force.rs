@@ -164,6 +164,8 @@ pub struct ForceSum {
     fields: Vec<Box<dyn ForceField>>,
     /// Number of channels of each field, cached so a step allocates nothing.
     channel_counts: Vec<usize>,
+    /// Wall time spent in each field's `accumulate`, summed over all evaluations.
+    elapsed: Vec<std::time::Duration>,
 }
 
 impl ForceSum {
@@ -175,6 +177,7 @@ impl ForceSum {
     /// Adds a field.
     pub fn push(&mut self, field: Box<dyn ForceField>) {
         self.channel_counts.push(field.channels().len());
+        self.elapsed.push(std::time::Duration::ZERO);
         self.fields.push(field);
     }
 
@@ -187,6 +190,12 @@ impl ForceSum {
     /// The fields, in evaluation order.
     pub fn fields(&self) -> &[Box<dyn ForceField>] {
         &self.fields
+    }
+
+    /// The wall time each field has spent evaluating forces so far (name and total, in
+    /// evaluation order): where a step's force time goes.
+    pub fn field_times(&self) -> Vec<(&str, std::time::Duration)> {
+        self.fields.iter().zip(&self.elapsed).map(|(f, &t)| (f.name(), t)).collect()
     }
 
     /// The first field of type `T` (searching nested sums too), e.g. to read or restore a
@@ -237,7 +246,7 @@ impl ForceField for ForceSum {
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
         let mut start = 0;
-        for (field, &n) in self.fields.iter_mut().zip(&self.channel_counts) {
+        for ((field, &n), elapsed) in self.fields.iter_mut().zip(&self.channel_counts).zip(&mut self.elapsed) {
             if start + n > channels.len() {
                 return Err(CoreError::ChannelMismatch {
                     field: field.name().to_string(),
@@ -245,7 +254,9 @@ impl ForceField for ForceSum {
                     got: channels.len(),
                 });
             }
+            let started = std::time::Instant::now();
             field.accumulate(ctx, particles, channels.slice(start, n), out)?;
+            *elapsed += started.elapsed();
             start += n;
         }
         Ok(())

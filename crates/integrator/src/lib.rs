@@ -18,4 +18,4 @@ mod simulation;
 
 pub use error::SimError;
 pub use scheme::VelocityVerlet;
-pub use simulation::{Simulation, SimulationBuilder};
+pub use simulation::{Simulation, SimulationBuilder, Timings};

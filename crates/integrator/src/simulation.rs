@@ -150,6 +150,9 @@ impl SimulationBuilder {
             energy: 0.0,
             virial: 0.0,
             forces_current: false,
+            first_step: self.start_step,
+            stepping: std::time::Duration::ZERO,
+            neighbor_time: std::time::Duration::ZERO,
         })
     }
 }
@@ -184,6 +187,55 @@ pub struct Simulation {
     energy: f64,
     virial: f64,
     forces_current: bool,
+    /// The step the simulation started at.
+    first_step: u64,
+    /// Wall time in [`Simulation::advance`] and, of it, in neighbour updates.
+    stepping: std::time::Duration,
+    neighbor_time: std::time::Duration,
+}
+
+/// Where a simulation's wall time went (see [`Simulation::timings`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timings {
+    /// Steps advanced.
+    pub steps: u64,
+    /// Total wall time of the steps.
+    pub total: std::time::Duration,
+    /// Neighbour updates (displacement checks, rebuilds, re-sorts).
+    pub neighbor: std::time::Duration,
+    /// Force evaluation, per field (name, time), in evaluation order (initial evaluations
+    /// included).
+    pub fields: Vec<(String, std::time::Duration)>,
+}
+
+impl std::fmt::Display for Timings {
+    /// One line: milliseconds per step and share of each part.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let total = self.total.as_secs_f64();
+        let steps = self.steps.max(1) as f64;
+        write!(f, "{:.3} ms per step:", 1e3 * total / steps)?;
+        let parts = std::iter::once(("neighbour", self.neighbor))
+            .chain(self.fields.iter().map(|(n, t)| (n.as_str(), *t)))
+            .chain(std::iter::once(("integration and the rest", self.other())));
+        for (k, (name, t)) in parts.enumerate() {
+            let share = if total > 0.0 { 100.0 * t.as_secs_f64() / total } else { 0.0 };
+            write!(
+                f,
+                "{} {name} {:.3} ms ({share:.1} %)",
+                if k == 0 { "" } else { "," },
+                1e3 * t.as_secs_f64() / steps
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl Timings {
+    /// The rest of the step time: integration, bookkeeping and checks.
+    pub fn other(&self) -> std::time::Duration {
+        let forces: std::time::Duration = self.fields.iter().map(|(_, t)| *t).sum();
+        self.total.saturating_sub(self.neighbor + forces)
+    }
 }
 
 impl Simulation {
@@ -212,9 +264,40 @@ impl Simulation {
         Ok(())
     }
 
+    /// Where the wall time of the steps so far went: neighbour updates, each force field, and
+    /// the rest (integration and checks).
+    ///
+    /// ```
+    /// # use dpd_core::{dpd::{DpdKernel, DpdPair}, init, Domain, PairField};
+    /// # use integrator::Simulation;
+    /// # let domain = Domain::periodic_cube(6.0).unwrap();
+    /// # let fluid = init::random_fluid(&domain, 3.0, 1.0, 1).unwrap();
+    /// # let dpd = PairField::new(DpdKernel::fluid(DpdPair::new(25.0, 4.5, 1.0).unwrap(), 1.0).unwrap()).unwrap();
+    /// let mut sim = Simulation::builder(fluid, domain).time_step(0.04).seed(1).force(dpd.named("fluid")).build().unwrap();
+    /// sim.run(20).unwrap();
+    /// let t = sim.timings();
+    /// assert_eq!((t.steps, t.fields[0].0.as_str()), (20, "fluid"));
+    /// assert!(t.neighbor <= t.total && t.other() <= t.total);
+    /// ```
+    pub fn timings(&self) -> Timings {
+        Timings {
+            steps: self.step - self.first_step,
+            total: self.stepping,
+            neighbor: self.neighbor_time,
+            fields: self.forces.field_times().into_iter().map(|(n, t)| (n.to_string(), t)).collect(),
+        }
+    }
+
     /// Advances one step: a half kick of v (and ω), a drift of x, the neighbour update, the new
     /// forces (and torques), and the second half kick.
     pub fn advance(&mut self) -> Result<(), SimError> {
+        let started = std::time::Instant::now();
+        let result = self.advance_untimed();
+        self.stepping += started.elapsed();
+        result
+    }
+
+    fn advance_untimed(&mut self) -> Result<(), SimError> {
         if !self.forces_current {
             self.compute_forces()?;
         }
@@ -238,7 +321,9 @@ impl Simulation {
         }
         self.step += 1;
         self.forces_current = false;
+        let neighbor_started = std::time::Instant::now();
         let report = self.neighbor.update(&mut self.particles, &self.domain)?;
+        self.neighbor_time += neighbor_started.elapsed();
         if report.reordered {
             if let Some(perm) = self.neighbor.last_permutation() {
                 self.forces.particles_reordered(perm);
