@@ -57,6 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let start = Instant::now();
         sim.run(args.steps)?;
         let seconds = start.elapsed().as_secs_f64();
+        eprintln!("{}", sim.timings());
         let n = sim.particles().len();
         let bytes = sim.particles().heap_bytes() + sim.neighbor().heap_bytes();
         let out = serde_json::json!({
