@@ -66,7 +66,7 @@ fn a_fixed_grain_stays_put_and_returns_the_restitution_of_a_wall() {
     assert_eq!(p.velocities()[base], Vec3::ZERO);
     // m_eff = the mobile grain's mass (as against a wall), so the rebound is e_n of the impact.
     let rebound = velocity_of(&sim, 1).z;
-    assert!((rebound / 1.0 - e).abs() < 0.01 * e, "rebound {rebound}, e_n {e}");
+    assert!((rebound / 1.0 - e).abs() < 1e-3 * e, "rebound {rebound}, e_n {e}");
 }
 
 #[test]
@@ -82,7 +82,7 @@ fn mass_proportional_damping_gives_the_damped_oscillator_restitution() {
         let expected = (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
         let (sim, _) = head_on(law, fixed, 1.0);
         let relative = velocity_of(&sim, 1).z - velocity_of(&sim, 0).z;
-        assert!((relative - expected).abs() < 0.01 * expected, "fixed {fixed}: e = {relative}, expected {expected}");
+        assert!((relative - expected).abs() < 1e-3 * expected, "fixed {fixed}: e = {relative}, expected {expected}");
         // The same restitution as the law of that damping ratio (the tables of analytic.rs).
         let zeta_of_e = damping_ratio(expected).unwrap();
         assert!((zeta_of_e - zeta).abs() < 1e-9);
