@@ -194,6 +194,7 @@ fn scale(table: &MeanForceTable, a: f64, b: f64) -> f64 {
 
 impl PairKernel for MeanForceCorrection {
     type History = ();
+    const CENTRAL: bool = true;
 
     fn species_count(&self) -> u16 {
         self.species_count

@@ -245,6 +245,7 @@ fn cutoff_of(radius: f64) -> f64 {
 
 impl PairKernel for SolidFluidKernel {
     type History = ();
+    const CENTRAL: bool = true;
 
     fn species_count(&self) -> u16 {
         self.species_count

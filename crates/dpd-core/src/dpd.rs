@@ -246,6 +246,7 @@ pub fn weights(r: f64, rc: f64) -> (f64, f64) {
 
 impl PairKernel for DpdKernel {
     type History = ();
+    const CENTRAL: bool = true;
 
     fn species_count(&self) -> u16 {
         self.species_count

@@ -30,13 +30,19 @@ impl Site {
     /// The site of particle `index` of a view.
     #[inline(always)]
     pub fn of(view: &ParticleView<'_>, index: usize) -> Self {
+        Self::with_spin(view, index, true)
+    }
+
+    /// The site of particle `index`, its angular velocity read only if `spin` (else zero).
+    #[inline(always)]
+    fn with_spin(view: &ParticleView<'_>, index: usize, spin: bool) -> Self {
         Self {
             index,
             id: view.ids[index],
             species: view.species[index],
             mass: view.masses[index],
             radius: view.radii[index],
-            angular_velocity: view.angular_velocity(index),
+            angular_velocity: if spin { view.angular_velocity(index) } else { Vec3::ZERO },
         }
     }
 }
@@ -137,6 +143,13 @@ pub trait PairKernel: Send + Sync + 'static {
     /// [`crate::history`]); `()` for stateless laws. `Default` means "no contact". A kernel with
     /// state sees every pair with the lower stable id as i.
     type History: Copy + Default + PartialEq + Send + Sync;
+
+    /// Whether the law is a central pair force that neither reads the particles' angular
+    /// velocities nor exerts torques (DPD, the solid-fluid law): [`PairField`] then hands it
+    /// zero spins and skips the torque arrays, which in a system with rotating grains saves two
+    /// gathers and two scatters a pair. Default `false`. A kernel declaring it must pass the
+    /// `testkit` crate's `central` check, which `check_pair` then runs whatever the claims.
+    const CENTRAL: bool = false;
 
     /// Number of species the kernel's parameter table covers.
     fn species_count(&self) -> u16;
@@ -396,7 +409,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
         let ns = self.species_count;
         let domain = ctx.domain;
         let partners = list.partners();
-        let with_torque = !out.torque.is_empty();
+        let with_torque = !K::CENTRAL && !out.torque.is_empty();
         let slots = self.history.slots();
         let (committed_index, committed_values) = (slots.committed_index, slots.committed_values);
         let forces = DisjointWrites::new(&mut out.force[..n]);
@@ -416,7 +429,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
                 }
                 let (xi, vi) = (p.positions[i], p.velocities[i]);
                 let row_cut = &cut2[p.species[i].index() * ns..][..ns];
-                let site_i = Site::of(p, i);
+                let site_i = Site::with_spin(p, i, !K::CENTRAL);
                 let mut sum = Vec3::ZERO;
                 let mut torque_sum = Vec3::ZERO;
                 for slot in row {
@@ -431,7 +444,13 @@ impl<K: PairKernel> ForceField for PairField<K> {
                         c2 = c2.min(rule.distance(site_i.radius, p.radii[j]).powi(2));
                     }
                     if r2 < c2 {
-                        let pair = Pair { r, dist: r2.sqrt(), v: vi - p.velocities[j], i: site_i, j: Site::of(p, j) };
+                        let pair = Pair {
+                            r,
+                            dist: r2.sqrt(),
+                            v: vi - p.velocities[j],
+                            i: site_i,
+                            j: Site::with_spin(p, j, !K::CENTRAL),
+                        };
                         let mut state = match committed_index.get(slot) {
                             Some(&k) if stateful && k != crate::history::NONE => committed[k as usize],
                             _ => K::History::default(),

@@ -52,7 +52,8 @@ impl Claims {
 
 /// Runs every check the law claims: always [`third_law`], [`angular_momentum`], [`cutoff`],
 /// [`rotation_invariance`] (by a fixed, generic rotation) and [`storage_independence`];
-/// [`dissipation`], [`central`], [`potential`] and [`coulomb`] when claimed.
+/// [`dissipation`], [`central`], [`potential`] and [`coulomb`] when claimed; [`central`] and
+/// [`spin_independence`] also whenever the kernel declares [`PairKernel::CENTRAL`].
 pub fn check_pair<K: PairKernel>(
     kernel: &K,
     pair: &Pair,
@@ -68,8 +69,11 @@ pub fn check_pair<K: PairKernel>(
     if claims.dissipative {
         dissipation(kernel, pair, history)?;
     }
-    if claims.central {
+    if claims.central || K::CENTRAL {
         central(kernel, pair, history)?;
+    }
+    if K::CENTRAL {
+        spin_independence(kernel, pair, history)?;
     }
     if claims.potential {
         potential(kernel, pair, history)?;
@@ -202,6 +206,20 @@ pub fn central<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -> 
     }
     if !close_scalar(res.virial, pair.r.dot(res.force), f * pair.dist) {
         let detail = format!("virial {} but r · F = {}", res.virial, pair.r.dot(res.force));
+        return Err(Violation::for_pair(CHECK, pair, detail));
+    }
+    Ok(())
+}
+
+/// The force and energy do not change when both spins are set to zero: what a kernel declaring
+/// [`PairKernel::CENTRAL`] promises (`PairField` hands it zero spins).
+pub fn spin_independence<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -> Result<(), Violation> {
+    const CHECK: &str = "spin independence (PairKernel::CENTRAL)";
+    let still = |s: &dpd_core::Site| dpd_core::Site { angular_velocity: Vec3::ZERO, ..*s };
+    let resting = Pair { i: still(&pair.i), j: still(&pair.j), ..*pair };
+    let (spun, rest) = (evaluate(kernel, pair, history), evaluate(kernel, &resting, history));
+    if spun.force != rest.force || spun.energy != rest.energy {
+        let detail = format!("F = {} with the spins, {} without", spun.force, rest.force);
         return Err(Violation::for_pair(CHECK, pair, detail));
     }
     Ok(())

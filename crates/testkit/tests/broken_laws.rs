@@ -481,3 +481,49 @@ fn a_field_tied_to_a_point_is_not_translation_invariant() {
     assert_eq!(v.check, "translation and storage invariance", "{v}");
     assert!(v.detail.contains("translated"), "{v}");
 }
+
+/// A repulsion (1 − r) r̂ declared [`PairKernel::CENTRAL`], its strength scaled by
+/// 1 + |ω_i + ω_j|² when `reads_spins` (so it breaks the promise), and with the sound law's
+/// friction and lever torques when `rubs`.
+struct DeclaredCentral {
+    reads_spins: bool,
+    rubs: bool,
+}
+
+impl PairKernel for DeclaredCentral {
+    type History = ();
+    const CENTRAL: bool = true;
+
+    fn species_count(&self) -> u16 {
+        1
+    }
+
+    fn cutoff(&self, _: Species, _: Species) -> Option<f64> {
+        Some(1.0)
+    }
+
+    fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
+        if pair.dist >= 1.0 {
+            return PairResult::default();
+        }
+        if self.rubs {
+            return stepped(Law::new(Fault::None)).evaluate(pair, &mut ());
+        }
+        let spin = pair.i.angular_velocity + pair.j.angular_velocity;
+        let strength = if self.reads_spins { 1.0 + spin.length_squared() } else { 1.0 };
+        let force = strength * (1.0 - pair.dist) * pair.r / pair.dist;
+        PairResult { force, virial: pair.r.dot(force), ..Default::default() }
+    }
+}
+
+#[test]
+fn a_kernel_declared_central_must_be_central_and_ignore_spins() {
+    let check =
+        |law: DeclaredCentral| check_pair(&law, &moving(), &(), &Claims { dissipative: false, ..Claims::default() });
+    check(DeclaredCentral { reads_spins: false, rubs: false }).unwrap();
+    let v = check(DeclaredCentral { reads_spins: true, rubs: false }).unwrap_err();
+    assert_eq!(v.check, "spin independence (PairKernel::CENTRAL)", "{v}");
+    // Claimed central or not, a kernel declaring CENTRAL is checked for torques.
+    let v = check(DeclaredCentral { reads_spins: false, rubs: true }).unwrap_err();
+    assert_eq!(v.check, "central force", "{v}");
+}
