@@ -19,11 +19,13 @@
 //! steps, rebuilds, and the totals LAMMPS's thermo prints (kinetic energy `ke`, rotational
 //! energy `c_1` of `compute erotate/sphere`) at the last step, to check both ran the same flow.
 
-use std::time::Instant;
-
 use clap::Parser;
 use dpdem::dem::ContactTiming;
 use dpdem::prelude::*;
+
+#[path = "timed.rs"]
+mod timed;
+use timed::{timed_run, TimedRun};
 
 #[derive(Parser, Debug)]
 #[command(about = "dpdem's granular chute, the equivalent of LAMMPS's bench/in.chute")]
@@ -167,18 +169,13 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .force(PairField::new(kernel)?.named("dem"))
         .force(gravity)
         .build()?;
-    sim.run(args.equilibrate)?;
-    let rebuilds = sim.neighbor().rebuild_count();
-    let start = Instant::now();
-    sim.run(args.steps)?;
-    let seconds = start.elapsed().as_secs_f64();
-    eprintln!("{}", sim.timings());
+    let TimedRun { seconds, rebuilds } = timed_run(&mut sim, args.equilibrate, args.steps, "")?;
     let n = sim.particles().len();
     let out = serde_json::json!({
         "case": "chute", "particles": n, "threads": args.threads, "steps": args.steps,
         "total_steps": sim.step(), "seconds": seconds,
         "mps": (n as f64 * args.steps as f64) / seconds / 1e6,
-        "rebuilds": sim.neighbor().rebuild_count() - rebuilds,
+        "rebuilds": rebuilds,
         "listed_pairs": sim.neighbor().pairs(dpdem::core::ChannelId(0)).len(),
         "contacts": contacts(&sim),
         "kinetic_energy": sim.particles().kinetic_energy(),

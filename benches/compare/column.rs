@@ -17,12 +17,14 @@
 //! Prints one JSON line with both costs per step, their ratio, and the counts; stderr gets where
 //! each run's time went (`Simulation::timings`, untimed steps included).
 
-use std::time::Instant;
-
 use clap::Parser;
 use dpdem::prelude::*;
 use dpdem::sedimentation::model::{self, Stage};
 use dpdem::sedimentation::{mixing, presets, Plan, Scenario};
+
+#[path = "timed.rs"]
+mod timed;
+use timed::timed_run;
 
 #[derive(Parser, Debug)]
 #[command(about = "Per-step cost of a sedimentation column against its fluid alone")]
@@ -45,14 +47,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
     pool.install(|| run(&args)).map_err(|e| e as Box<dyn std::error::Error>)
-}
-
-/// Seconds per step over `steps` steps after `equilibrate` untimed ones.
-fn seconds_per_step(sim: &mut Simulation, equilibrate: u64, steps: u64) -> Result<f64, SimError> {
-    sim.run(equilibrate)?;
-    let start = Instant::now();
-    sim.run(steps)?;
-    Ok(start.elapsed().as_secs_f64() / steps as f64)
 }
 
 /// The plan, the box and the mixed particles of `scenario`.
@@ -83,8 +77,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
 
     let mut coupled = model::simulation(&scenario, &plan, &[], particles.clone(), domain.clone(), Stage::Settle, 0)?;
     let dt = coupled.scheme().dt();
-    let coupled_cost = seconds_per_step(&mut coupled, args.equilibrate, args.steps)?;
-    eprintln!("coupled: {}", coupled.timings());
+    let coupled_run = timed_run(&mut coupled, args.equilibrate, args.steps, "coupled: ")?;
 
     let mut fluid_only = Particles::new(particles.species_count())?;
     for i in (0..particles.len()).filter(|&i| particles.species()[i] == mixing::FLUID) {
@@ -105,13 +98,14 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .force(PairField::new(dpd)?)
         .force(FluidWall::new(2, fluids, f.repulsion, f.density, 1.0)?)
         .build()?;
-    let alone_cost = seconds_per_step(&mut alone, args.equilibrate, args.steps)?;
-    eprintln!("fluid alone: {}", alone.timings());
+    let alone_run = timed_run(&mut alone, args.equilibrate, args.steps, "fluid alone: ")?;
+    let (coupled_cost, alone_cost) = (coupled_run.seconds / args.steps as f64, alone_run.seconds / args.steps as f64);
     let out = serde_json::json!({
         "case": "sedimentation_column", "threads": args.threads, "steps": args.steps, "dt": dt,
         "edges": plan.edges, "fluid_particles": report.fluid_particles, "grains": grains,
         "coupled_seconds_per_step": coupled_cost, "fluid_alone_seconds_per_step": alone_cost,
         "ratio": coupled_cost / alone_cost,
+        "rebuilds": {"coupled": coupled_run.rebuilds, "fluid_alone": alone_run.rebuilds},
     });
     println!("{out}");
     Ok(())

@@ -11,10 +11,12 @@
 //! rebuilds in the timed part, heap bytes per particle (particle state plus neighbour lists,
 //! cells and buffers), temperature and state hash (a check that the physics ran).
 
-use std::time::Instant;
-
 use clap::Parser;
 use dpdem::prelude::*;
+
+#[path = "timed.rs"]
+mod timed;
+use timed::{timed_run, TimedRun};
 
 #[derive(Parser, Debug)]
 #[command(about = "dpdem's DPD fluid benchmark for the side-by-side comparison with LAMMPS")]
@@ -52,19 +54,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .skin(args.skin)
             .force(dpd)
             .build()?;
-        sim.run(args.equilibrate)?;
-        let rebuilds = sim.neighbor().rebuild_count();
-        let start = Instant::now();
-        sim.run(args.steps)?;
-        let seconds = start.elapsed().as_secs_f64();
-        eprintln!("{}", sim.timings());
+        let TimedRun { seconds, rebuilds } = timed_run(&mut sim, args.equilibrate, args.steps, "")?;
         let n = sim.particles().len();
         let bytes = sim.particles().heap_bytes() + sim.neighbor().heap_bytes();
         let out = serde_json::json!({
             "case": "dpd_fluid", "particles": n, "threads": args.threads, "steps": args.steps,
             "skin": args.skin, "seconds": seconds,
             "mps": (n as f64 * args.steps as f64) / seconds / 1e6,
-            "rebuilds": sim.neighbor().rebuild_count() - rebuilds,
+            "rebuilds": rebuilds,
             "bytes_per_particle": bytes as f64 / n as f64,
             "temperature": sim.temperature(),
             "state_hash": format!("{:016x}", sim.particles().state_hash()),
