@@ -8,7 +8,8 @@
 //! solid-fluid forces, DEM contacts and walls, the fluid walls at top and bottom, buoyant
 //! gravity; the mean-force correction left out: it needs the calibration runs and is a
 //! grain-grain table of a few hundred pairs) and the same fluid particles alone (DPD and the
-//! fluid walls). Both run `--equilibrate` untimed steps, then `--steps` timed ones.
+//! fluid walls). Both run `--equilibrate` untimed steps, then `--steps` timed ones, the two
+//! alternating every `--chunk` steps so the machine's drift weighs on both alike.
 //!
 //! ```text
 //! cargo run --release --example compare_column -- --fluid 200000 --threads 1
@@ -17,14 +18,12 @@
 //! Prints one JSON line with both costs per step, their ratio, and the counts; stderr gets where
 //! each run's time went (`Simulation::timings`, untimed steps included).
 
+use std::time::Instant;
+
 use clap::Parser;
 use dpdem::prelude::*;
 use dpdem::sedimentation::model::{self, Stage};
 use dpdem::sedimentation::{mixing, presets, Plan, Scenario};
-
-#[path = "timed.rs"]
-mod timed;
-use timed::timed_run;
 
 #[derive(Parser, Debug)]
 #[command(about = "Per-step cost of a sedimentation column against its fluid alone")]
@@ -38,15 +37,48 @@ struct Args {
     /// Untimed steps first.
     #[arg(long, default_value_t = 50)]
     equilibrate: u64,
-    /// Timed steps.
+    /// Timed steps (of each run).
     #[arg(long, default_value_t = 200)]
     steps: u64,
+    /// Steps per turn when the two runs alternate.
+    #[arg(long, default_value_t = 10)]
+    chunk: u64,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
     pool.install(|| run(&args)).map_err(|e| e as Box<dyn std::error::Error>)
+}
+
+/// Wall seconds and neighbour rebuilds of one run's timed steps.
+#[derive(Debug, Default)]
+struct TimedRun {
+    seconds: f64,
+    rebuilds: u64,
+}
+
+/// `args.equilibrate` untimed steps of each, then `args.steps` timed steps of each in
+/// alternating chunks of `args.chunk`.
+fn interleaved(a: &mut Simulation, b: &mut Simulation, args: &Args) -> Result<(TimedRun, TimedRun), SimError> {
+    let mut runs = [(&mut *a, TimedRun::default()), (&mut *b, TimedRun::default())];
+    for (sim, _) in &mut runs {
+        sim.run(args.equilibrate)?;
+    }
+    let mut done = 0;
+    while done < args.steps {
+        let chunk = args.chunk.clamp(1, args.steps - done);
+        for (sim, run) in &mut runs {
+            let rebuilds = sim.neighbor().rebuild_count();
+            let start = Instant::now();
+            sim.run(chunk)?;
+            run.seconds += start.elapsed().as_secs_f64();
+            run.rebuilds += sim.neighbor().rebuild_count() - rebuilds;
+        }
+        done += chunk;
+    }
+    let [(_, first), (_, second)] = runs;
+    Ok((first, second))
 }
 
 /// The plan, the box and the mixed particles of `scenario`.
@@ -77,7 +109,6 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
 
     let mut coupled = model::simulation(&scenario, &plan, &[], particles.clone(), domain.clone(), Stage::Settle, 0)?;
     let dt = coupled.scheme().dt();
-    let coupled_run = timed_run(&mut coupled, args.equilibrate, args.steps, "coupled: ")?;
 
     let mut fluid_only = Particles::new(particles.species_count())?;
     for i in (0..particles.len()).filter(|&i| particles.species()[i] == mixing::FLUID) {
@@ -98,7 +129,11 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .force(PairField::new(dpd)?)
         .force(FluidWall::new(2, fluids, f.repulsion, f.density, 1.0)?)
         .build()?;
-    let alone_run = timed_run(&mut alone, args.equilibrate, args.steps, "fluid alone: ")?;
+    // The two runs alternate in chunks, so the machine's drift (±20 % over minutes here) weighs
+    // on both alike.
+    let (coupled_run, alone_run) = interleaved(&mut coupled, &mut alone, args)?;
+    eprintln!("coupled: {}", coupled.timings());
+    eprintln!("fluid alone: {}", alone.timings());
     let (coupled_cost, alone_cost) = (coupled_run.seconds / args.steps as f64, alone_run.seconds / args.steps as f64);
     let out = serde_json::json!({
         "case": "sedimentation_column", "threads": args.threads, "steps": args.steps, "dt": dt,
