@@ -20,7 +20,7 @@ use crate::error::{Result, SedimentationError};
 /// First bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"DPDEMCKP";
 /// Format version; bumped whenever the payload changes.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// One particle's state.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -37,6 +37,8 @@ pub struct ParticleState {
     pub radius: f64,
     /// Moment of inertia (0: does not rotate).
     pub inertia: f64,
+    /// Held in place ([`dpd_core::ParticleInit::fixed`]).
+    pub fixed: bool,
     /// Angular velocity.
     pub angular_velocity: Vec3,
 }
@@ -71,6 +73,7 @@ impl SimulationState {
                     mass: p.masses()[i],
                     radius: p.radii()[i],
                     inertia: if inv_inertia > 0.0 { 1.0 / inv_inertia } else { 0.0 },
+                    fixed: p.is_fixed(i),
                     angular_velocity: p.angular_velocities().get(i).copied().unwrap_or(Vec3::ZERO),
                 }
             })
@@ -84,14 +87,13 @@ impl SimulationState {
     pub fn particles(&self) -> Result<Particles> {
         let mut p = Particles::new(self.species_count)?;
         for s in &self.particles {
-            p.push(
-                ParticleInit::new(Species(s.species), s.position)
-                    .velocity(s.velocity)
-                    .mass(s.mass)
-                    .radius(s.radius)
-                    .inertia(s.inertia)
-                    .angular_velocity(s.angular_velocity),
-            )?;
+            let init = ParticleInit::new(Species(s.species), s.position)
+                .velocity(s.velocity)
+                .mass(s.mass)
+                .radius(s.radius)
+                .inertia(s.inertia)
+                .angular_velocity(s.angular_velocity);
+            p.push(if s.fixed { init.fixed() } else { init })?;
         }
         Ok(p)
     }
@@ -174,5 +176,23 @@ mod tests {
         *flipped.last_mut().unwrap() ^= 0x40;
         assert!(message(&flipped).contains("checksum"));
         assert!(message(&bytes[..bytes.len() - 3]).contains("checksum"));
+    }
+
+    #[test]
+    fn a_captured_state_keeps_fixed_grains_fixed() {
+        let mut p = Particles::new(1).unwrap();
+        let grain = |z: f64| ParticleInit::new(Species(0), Vec3::new(5.0, 5.0, z)).radius(1.0).mass(4.0);
+        p.push(grain(2.0).fixed()).unwrap();
+        p.push(grain(6.0).velocity(Vec3::new(0.0, 0.0, -1.0))).unwrap();
+        let domain = dpd_core::Domain::periodic_cube(10.0).unwrap();
+        let gravity = dpd_core::Gravity::new(-Vec3::Z, dpd_core::SpeciesSet::ALL).unwrap();
+        let mut sim = Simulation::builder(p, domain).time_step(0.01).seed(1).force(gravity).build().unwrap();
+        sim.run(10).unwrap();
+        let state: SimulationState = decode(&encode(&SimulationState::capture(&sim)).unwrap(), "t").unwrap();
+        let back = state.particles().unwrap();
+        let (fixed, mobile) = (back.index_of(0).unwrap(), back.index_of(1).unwrap());
+        assert!(back.is_fixed(fixed) && !back.is_fixed(mobile));
+        assert_eq!(back.positions()[fixed], Vec3::new(5.0, 5.0, 2.0));
+        assert_eq!(back.velocities()[mobile], sim.particles().velocities()[sim.particles().index_of(1).unwrap()]);
     }
 }
