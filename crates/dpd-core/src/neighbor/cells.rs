@@ -39,6 +39,12 @@ pub struct CellList {
     /// Next free slot of each cell while binning.
     fill: Vec<u32>,
     scratch: Vec<Rows>,
+    /// The cell size of the last binning.
+    binned_cell: f64,
+    /// The particles were re-sorted into the order of the last binning, which holds them all
+    /// ([`CellList::sorted_into_order`]): a build on the same grid keeping every particle need
+    /// not bin again.
+    presorted: bool,
 }
 
 /// The settings of one pair search, shared by the pieces that run it.
@@ -77,6 +83,8 @@ impl CellList {
     /// Bins the particles accepted by `keep` into cells of edge at least `cell_size`; afterwards
     /// [`CellList::order`] lists them cell by cell.
     pub fn bin(&mut self, positions: &[Vec3], domain: &Domain, cell_size: f64, keep: impl Fn(usize) -> bool + Sync) {
+        self.presorted = false;
+        self.binned_cell = cell_size;
         let len = domain.lengths();
         for k in 0..3 {
             // Cap the cell count so a tiny radius in a huge box cannot exhaust memory.
@@ -150,6 +158,18 @@ impl CellList {
         &self.members
     }
 
+    /// Records that the particles were permuted into [`CellList::order`] (every particle having
+    /// been binned): particle k is now member k, so the grid stays valid for the new storage
+    /// order and the next [`CellList::build`] on it that keeps every particle skips binning.
+    pub(crate) fn sorted_into_order(&mut self) {
+        let n = self.members.len() as u32;
+        self.members.clear();
+        self.members.extend(0..n);
+        self.slot_of.clear();
+        self.slot_of.extend(0..n);
+        self.presorted = true;
+    }
+
     /// The cell edge [`CellList::build`] uses for a search radius: the radius itself (cells grow
     /// to fill the box).
     pub fn cell_size(_domain: &Domain, radius: f64) -> f64 {
@@ -175,7 +195,14 @@ impl CellList {
         out: &mut PairList,
     ) {
         let (reach, aliased) = (1, Self::aliased(domain, radius));
-        self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
+        let reuse = self.presorted
+            && self.binned_cell == radius
+            && self.members.len() == positions.len()
+            && species.par_iter().with_min_len(16 * 1024).all(|&s| spec.in_second(s));
+        if !reuse {
+            self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
+        }
+        self.presorted = false;
         // Particles already stored cell by cell and inside the box (as the Verlet list leaves
         // them after its re-sort) are scanned in place; otherwise from binned copies.
         let n = positions.len();

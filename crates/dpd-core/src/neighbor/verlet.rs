@@ -85,6 +85,7 @@ impl VerletList {
                 self.permutation.clear();
                 self.permutation.extend_from_slice(self.cells.order());
                 particles.permute(&self.permutation);
+                self.cells.sorted_into_order();
                 self.reordered = true;
             }
         }
