@@ -330,40 +330,56 @@ impl CellList {
         let len = domain.lengths();
         let m = self.dims[0] as i32;
         let cx = c[0] as i32;
-        for dz in -reach..=reach {
-            for dy in -reach..=reach {
+        let offsets = (-reach, reach);
+        self.for_each_row(domain, c, (offsets, offsets), half, |(y, sy), (z, sz), own_row| {
+            let (mut lo, mut hi) = (cx + if own_row { 0 } else { -reach }, cx + reach);
+            let shift = |sx: i32| Vec3::new(sx as f64 * len.x, sy as f64 * len.y, sz as f64 * len.z);
+            let mut push = |x0: i32, x1: i32, sx: i32| {
+                out.push(Strip {
+                    first: self.cell_index([x0 as usize, y, z]),
+                    last: self.cell_index([x1 as usize, y, z]),
+                    shift: shift(sx),
+                    after_self: own_row && x0 == cx && sx == 0,
+                })
+            };
+            if !domain.is_periodic(0) {
+                (lo, hi) = (lo.max(0), hi.min(m - 1));
+                if lo <= hi {
+                    push(lo, hi, 0);
+                }
+            } else if lo < 0 {
+                push(lo + m, m - 1, -1);
+                push(0, hi, 0);
+            } else if hi >= m {
+                push(lo, m - 1, 0);
+                push(0, hi - m, 1);
+            } else {
+                push(lo, hi, 0);
+            }
+        });
+    }
+
+    /// Calls `row((y, y images), (z, z images), own_row)` for every (y, z) row of the stencil of
+    /// cell `c` with offsets in `spans` = ((dy from, to), (dz from, to)), z slowest, the forward
+    /// half only when `half` (`own_row`: the row through `c` itself), skipping rows past a closed
+    /// face: the enumeration both stencils share.
+    #[inline(always)]
+    fn for_each_row(
+        &self,
+        domain: &Domain,
+        c: [usize; 3],
+        spans: ((i32, i32), (i32, i32)),
+        half: bool,
+        mut row: impl FnMut((usize, i32), (usize, i32), bool),
+    ) {
+        let (ys, zs) = spans;
+        for dz in zs.0..=zs.1 {
+            for dy in ys.0..=ys.1 {
                 if half && !(dz > 0 || (dz == 0 && dy >= 0)) {
                     continue;
                 }
-                let (Some((y, sy)), Some((z, sz))) =
-                    (self.step_axis(domain, 1, c[1], dy), self.step_axis(domain, 2, c[2], dz))
-                else {
-                    continue;
-                };
-                let own_row = half && dz == 0 && dy == 0;
-                let (mut lo, mut hi) = (cx + if own_row { 0 } else { -reach }, cx + reach);
-                let shift = |sx: i32| Vec3::new(sx as f64 * len.x, sy as f64 * len.y, sz as f64 * len.z);
-                let mut push = |x0: i32, x1: i32, sx: i32| {
-                    out.push(Strip {
-                        first: self.cell_index([x0 as usize, y, z]),
-                        last: self.cell_index([x1 as usize, y, z]),
-                        shift: shift(sx),
-                        after_self: own_row && x0 == cx && sx == 0,
-                    })
-                };
-                if !domain.is_periodic(0) {
-                    (lo, hi) = (lo.max(0), hi.min(m - 1));
-                    if lo <= hi {
-                        push(lo, hi, 0);
-                    }
-                } else if lo < 0 {
-                    push(lo + m, m - 1, -1);
-                    push(0, hi, 0);
-                } else if hi >= m {
-                    push(lo, m - 1, 0);
-                    push(0, hi - m, 1);
-                } else {
-                    push(lo, hi, 0);
+                if let (Some(y), Some(z)) = (self.step_axis(domain, 1, c[1], dy), self.step_axis(domain, 2, c[2], dz)) {
+                    row(y, z, half && dz == 0 && dy == 0);
                 }
             }
         }
@@ -408,46 +424,34 @@ impl CellList {
                 (-reach, reach)
             }
         };
-        let (zs, ys, xs) = (span(2), span(1), span(0));
-        for dz in zs.0..=zs.1 {
-            for dy in ys.0..=ys.1 {
-                let forward = dz > 0 || (dz == 0 && dy >= 0);
-                if half && !forward {
-                    continue;
-                }
-                let (Some((y, sy)), Some((z, sz))) =
-                    (self.step_axis(domain, 1, c[1], dy), self.step_axis(domain, 2, c[2], dz))
-                else {
+        let xs = span(0);
+        self.for_each_row(domain, c, (span(1), span(2)), half, |(y, sy), (z, sz), own_row| {
+            let x_from = if own_row { 0 } else { xs.0 };
+            // Split the x range into runs that share one wrap.
+            let mut dx = x_from;
+            while dx <= xs.1 {
+                let Some((x0, sx)) = self.step_axis(domain, 0, c[0], dx) else {
+                    dx += 1;
                     continue;
                 };
-                let own_row = half && dz == 0 && dy == 0;
-                let x_from = if own_row { 0 } else { xs.0 };
-                // Split the x range into runs that share one wrap.
-                let mut dx = x_from;
-                while dx <= xs.1 {
-                    let Some((x0, sx)) = self.step_axis(domain, 0, c[0], dx) else {
-                        dx += 1;
-                        continue;
-                    };
-                    let mut run_end = dx;
-                    while run_end < xs.1 {
-                        match self.step_axis(domain, 0, c[0], run_end + 1) {
-                            Some((x1, s1)) if s1 == sx && x1 == x0 + (run_end + 1 - dx) as usize => run_end += 1,
-                            _ => break,
-                        }
+                let mut run_end = dx;
+                while run_end < xs.1 {
+                    match self.step_axis(domain, 0, c[0], run_end + 1) {
+                        Some((x1, s1)) if s1 == sx && x1 == x0 + (run_end + 1 - dx) as usize => run_end += 1,
+                        _ => break,
                     }
-                    let x1 = x0 + (run_end - dx) as usize;
-                    let shift = Vec3::new(sx as f64 * len.x, sy as f64 * len.y, sz as f64 * len.z);
-                    out.push(Strip {
-                        first: self.cell_index([x0, y, z]),
-                        last: self.cell_index([x1, y, z]),
-                        shift: if aliased { Vec3::ZERO } else { shift },
-                        after_self: own_row && dx == 0,
-                    });
-                    dx = run_end + 1;
                 }
+                let x1 = x0 + (run_end - dx) as usize;
+                let shift = Vec3::new(sx as f64 * len.x, sy as f64 * len.y, sz as f64 * len.z);
+                out.push(Strip {
+                    first: self.cell_index([x0, y, z]),
+                    last: self.cell_index([x1, y, z]),
+                    shift: if aliased { Vec3::ZERO } else { shift },
+                    after_self: own_row && dx == 0,
+                });
+                dx = run_end + 1;
             }
-        }
+        });
     }
 
     /// Cell coordinates of a wrapped position.
