@@ -33,8 +33,10 @@ pub struct Domain {
     lo: Vec3,
     hi: Vec3,
     length: Vec3,
-    /// Half the edge on periodic axes, +inf on closed ones (so the minimum image needs no branch on the kind).
-    half_period: Vec3,
+    /// The edge on periodic axes, 0 on closed ones, and its inverse (0 on closed axes): the
+    /// minimum image then needs no branch, neither on the kind of axis nor on the displacement.
+    period: Vec3,
+    inverse_period: Vec3,
     boundary: [Boundary; 3],
 }
 
@@ -60,13 +62,13 @@ impl Domain {
             }
         }
         let length = hi - lo;
-        let mut half_period = Vec3::splat(f64::INFINITY);
+        let (mut period, mut inverse_period) = (Vec3::ZERO, Vec3::ZERO);
         for k in 0..3 {
             if boundary[k] == Boundary::Periodic {
-                half_period[k] = 0.5 * length[k];
+                (period[k], inverse_period[k]) = (length[k], 1.0 / length[k]);
             }
         }
-        Ok(Self { lo, hi, length, half_period, boundary })
+        Ok(Self { lo, hi, length, period, inverse_period, boundary })
     }
 
     /// A fully periodic box `[0, L_x) x [0, L_y) x [0, L_z)`.
@@ -109,19 +111,18 @@ impl Domain {
         self.boundary[axis] == Boundary::Periodic
     }
 
-    /// Minimum-image form of a displacement `d` whose periodic components lie within
-    /// (-1.5 L, 1.5 L) (true for any two particles wrapped at the last neighbour rebuild).
+    /// Minimum-image form of a displacement `d`: along each periodic axis, `d` less the nearest
+    /// whole number of edges (closed axes unchanged). Exact: the result is `d`, `d - L` or
+    /// `d + L` (or another multiple) computed in one rounding, so it is bitwise what a test
+    /// against ±L/2 gives wherever the two agree, i.e. everywhere but at |d| = L/2 itself.
     #[inline(always)]
-    pub fn minimum_image(&self, mut d: Vec3) -> Vec3 {
-        for k in 0..3 {
-            let half = self.half_period[k];
-            if d[k] > half {
-                d[k] -= self.length[k];
-            } else if d[k] < -half {
-                d[k] += self.length[k];
-            }
-        }
-        d
+    pub fn minimum_image(&self, d: Vec3) -> Vec3 {
+        // 1.5 · 2⁵²: adding and subtracting it rounds a double of magnitude below 2⁵¹ to the
+        // nearest integer (ties to even) under the default rounding mode, without a branch or a
+        // call (baseline x86-64 has no rounding instruction).
+        const ROUND: f64 = 6_755_399_441_055_744.0;
+        let periods = (d * self.inverse_period + Vec3::splat(ROUND)) - Vec3::splat(ROUND);
+        d - periods * self.period
     }
 
     /// Maps a position into the primary box along periodic axes (closed axes unchanged).
