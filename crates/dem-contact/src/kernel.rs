@@ -364,7 +364,7 @@ impl DemKernel {
     /// The contact of one pair, split into its parts, updating its `history` (reset when the
     /// pair is out of reach), for a step of length `dt` whose forces see velocities `lead`
     /// before the evaluation instant ((1 − λ) Δt; see [`ContactTiming`]).
-    #[inline]
+    #[inline(always)]
     pub fn contact(&self, pair: &Pair, history: &mut ContactHistory, dt: f64, lead: f64) -> ContactForces {
         let overlap = pair.i.radius + pair.j.radius - pair.dist;
         let n = self.species_count as usize;
@@ -576,6 +576,12 @@ impl OverlapGrid {
 impl PairKernel for DemKernel {
     type History = ContactHistory;
 
+    /// Every vector of the law (normal, relative and surface velocities, ξ, forces, torques) is
+    /// built from the pair's relative quantities by sums, products, cross products and
+    /// square roots, all exactly odd or even under the exchange; the scalars (m_eff, levers,
+    /// approach rate) are symmetric sums and products.
+    const ODD_UNDER_EXCHANGE: bool = true;
+
     fn species_count(&self) -> u16 {
         self.species_count
     }
@@ -625,7 +631,7 @@ impl PairKernel for DemKernel {
         ContactHistory { displacement: rotation * history.displacement, ..*history }
     }
 
-    #[inline]
+    #[inline(always)]
     fn evaluate(&self, pair: &Pair, history: &mut ContactHistory) -> PairResult {
         let c = self.contact(pair, history, self.dt, self.lead);
         let force = c.normal_force + c.tangential_force;

@@ -30,6 +30,7 @@ pub mod neighbor;
 pub mod noise;
 pub mod pair;
 pub mod particles;
+mod sweep;
 pub mod wall;
 
 /// The library's vector type (re-exported so a math-library change does not ripple to users).

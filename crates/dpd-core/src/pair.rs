@@ -7,6 +7,7 @@ use crate::force::{Accumulators, Channels, ForceField, StepContext, TimeStepLimi
 use crate::history::{HistoryEntry, PairHistory};
 use crate::neighbor::{ChannelSpec, Groups, SpeciesSet};
 use crate::particles::{ParticleView, Particles, Species};
+use crate::sweep::{DisjointWrites, Sweep};
 use crate::Vec3;
 
 /// One particle of a pair, as a kernel sees it.
@@ -35,7 +36,7 @@ impl Site {
 
     /// The site of particle `index`, its angular velocity read only if `spin` (else zero).
     #[inline(always)]
-    fn with_spin(view: &ParticleView<'_>, index: usize, spin: bool) -> Self {
+    pub(crate) fn with_spin(view: &ParticleView<'_>, index: usize, spin: bool) -> Self {
         Self {
             index,
             id: view.ids[index],
@@ -151,6 +152,16 @@ pub trait PairKernel: Send + Sync + 'static {
     /// `testkit` crate's `central` check, which `check_pair` then runs whatever the claims.
     const CENTRAL: bool = false;
 
+    /// Whether the law is exactly odd under exchanging i and j: evaluating the pair as given
+    /// with the history mirrored ([`PairKernel::mirror_history`]) gives bitwise the result and
+    /// the (mirrored) history of evaluating the swapped pair, as a law built from sums,
+    /// products and square roots of the pair's relative quantities is (rounding is symmetric
+    /// under negation). Kernels with history are shown the lower stable id as i; one declaring
+    /// this is instead handed the pair as listed with its history mirrored when the order is
+    /// reversed, which skips copying the pair and its result. Default `false`. A kernel declaring
+    /// it must pass the `testkit` crate's `exact_exchange` check, which `check_pair` then runs.
+    const ODD_UNDER_EXCHANGE: bool = false;
+
     /// Number of species the kernel's parameter table covers.
     fn species_count(&self) -> u16;
 
@@ -204,14 +215,24 @@ pub trait PairKernel: Send + Sync + 'static {
 }
 
 /// Evaluates `kernel` on `pair`, presenting the pair with the lower stable id as i when the
-/// kernel keeps history, and returns the result for the pair as given.
+/// kernel keeps history (or, for a kernel [`PairKernel::ODD_UNDER_EXCHANGE`], the history
+/// mirrored), and returns the result for the pair as given.
 #[inline(always)]
 pub fn evaluate_oriented<K: PairKernel>(kernel: &K, pair: &Pair, history: &mut K::History) -> PairResult {
-    if std::mem::size_of::<K::History>() > 0 && pair.i.id > pair.j.id {
-        kernel.evaluate(&pair.swapped(), history).swapped()
-    } else {
-        kernel.evaluate(pair, history)
+    let reversed = std::mem::size_of::<K::History>() > 0 && pair.i.id > pair.j.id;
+    if reversed && !K::ODD_UNDER_EXCHANGE {
+        return kernel.evaluate(&pair.swapped(), history).swapped();
     }
+    // One call site, so a kernel inlined here is inlined once.
+    let mirror = reversed && K::ODD_UNDER_EXCHANGE;
+    if mirror {
+        *history = kernel.mirror_history(history);
+    }
+    let result = kernel.evaluate(pair, history);
+    if mirror {
+        *history = kernel.mirror_history(history);
+    }
+    result
 }
 
 /// Runs a [`PairKernel`] over one neighbour channel: each pair once, force on i and the opposite
@@ -334,32 +355,6 @@ impl<K: PairKernel> PairField<K> {
     }
 }
 
-/// A slice several threads write into at disjoint indices.
-struct DisjointWrites<T> {
-    ptr: *mut T,
-    len: usize,
-}
-
-// SAFETY: threads only write disjoint indices (see `write`), so sharing the pointer is sound.
-unsafe impl<T: Send> Sync for DisjointWrites<T> {}
-
-impl<T> DisjointWrites<T> {
-    fn new(slice: &mut [T]) -> Self {
-        Self { ptr: slice.as_mut_ptr(), len: slice.len() }
-    }
-
-    /// Applies `change` to element `k`.
-    ///
-    /// # Safety
-    /// No other thread may access index `k` while this runs.
-    #[inline(always)]
-    unsafe fn update(&self, k: usize, change: impl FnOnce(&mut T)) {
-        assert!(k < self.len);
-        // SAFETY: in bounds (checked) and exclusive (the caller's contract).
-        change(unsafe { &mut *self.ptr.add(k) })
-    }
-}
-
 impl<K: PairKernel> ForceField for PairField<K> {
     fn name(&self) -> &str {
         &self.name
@@ -400,100 +395,30 @@ impl<K: PairKernel> ForceField for PairField<K> {
         self.kernel.begin_step(ctx);
         self.history.begin(ctx.step, list, p.ids);
         let n = p.len();
-        const BLOCK: usize = crate::PairList::BLOCK;
         self.block_sums.clear();
-        self.block_sums.resize(n.div_ceil(BLOCK), [0.0; 2]);
-        let kernel = &self.kernel;
-        let cut2 = &self.cutoff_squared;
-        let uniform = self.uniform_cutoff_squared;
-        let ns = self.species_count;
-        let domain = ctx.domain;
-        let partners = list.partners();
-        let with_torque = !K::CENTRAL && !out.torque.is_empty();
+        self.block_sums.resize(n.div_ceil(crate::PairList::BLOCK), [0.0; 2]);
         let slots = self.history.slots();
-        let (committed_index, committed_values) = (slots.committed_index, slots.committed_values);
-        let forces = DisjointWrites::new(&mut out.force[..n]);
-        let torques = DisjointWrites::new(out.torque);
-        let sums = DisjointWrites::new(&mut self.block_sums);
-        let current_index = DisjointWrites::new(slots.current_index);
-        let current_values = DisjointWrites::new(slots.current_values);
-        let stateful = std::mem::size_of::<K::History>() > 0;
-        let radius_rule = kernel.radius_cutoff();
-        let run_block = |block: usize| {
-            let (mut energy, mut virial) = (0.0, 0.0);
-            let committed = committed_values.get(block).map_or(&[][..], Vec::as_slice);
-            for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
-                let row = list.row(i);
-                if row.is_empty() {
-                    continue;
-                }
-                let (xi, vi) = (p.positions[i], p.velocities[i]);
-                let row_cut = &cut2[p.species[i].index() * ns..][..ns];
-                let site_i = Site::with_spin(p, i, !K::CENTRAL);
-                let mut sum = Vec3::ZERO;
-                let mut torque_sum = Vec3::ZERO;
-                for slot in row {
-                    let j = partners[slot] as usize;
-                    let r = domain.minimum_image(xi - p.positions[j]);
-                    let r2 = r.length_squared();
-                    let mut c2 = match uniform {
-                        Some(c2) => c2,
-                        None => row_cut[p.species[j].index()],
-                    };
-                    if let Some(rule) = radius_rule {
-                        c2 = c2.min(rule.distance(site_i.radius, p.radii[j]).powi(2));
-                    }
-                    if r2 < c2 {
-                        let pair = Pair {
-                            r,
-                            dist: r2.sqrt(),
-                            v: vi - p.velocities[j],
-                            i: site_i,
-                            j: Site::with_spin(p, j, !K::CENTRAL),
-                        };
-                        let mut state = match committed_index.get(slot) {
-                            Some(&k) if stateful && k != crate::history::NONE => committed[k as usize],
-                            _ => K::History::default(),
-                        };
-                        let res = evaluate_oriented(kernel, &pair, &mut state);
-                        energy += res.energy;
-                        virial += res.virial;
-                        sum += res.force;
-                        // SAFETY: j is touched only by this block within the current phase, and
-                        // the slot belongs to row i of this block.
-                        unsafe {
-                            forces.update(j, |f| *f -= res.force);
-                            if with_torque {
-                                torque_sum += res.torque_i;
-                                torques.update(j, |t| *t += res.torque_j);
-                            }
-                            if stateful {
-                                let mut k = crate::history::NONE;
-                                if state != K::History::default() {
-                                    current_values.update(block, |values| {
-                                        k = values.len() as u32;
-                                        values.push(state);
-                                    });
-                                }
-                                current_index.update(slot, |index| *index = k);
-                            }
-                        }
-                    } else if stateful {
-                        // SAFETY: the slot belongs to row i of this block.
-                        unsafe { current_index.update(slot, |index| *index = crate::history::NONE) };
-                    }
-                }
-                // SAFETY: row i belongs to this block.
-                unsafe {
-                    forces.update(i, |f| *f += sum);
-                    if with_torque {
-                        torques.update(i, |t| *t += torque_sum);
-                    }
-                }
-            }
-            // SAFETY: one entry per block.
-            unsafe { sums.update(block, |s| *s = [energy, virial]) };
+        let sweep = Sweep {
+            kernel: &self.kernel,
+            particles: p,
+            domain: ctx.domain,
+            list,
+            cutoff_squared: &self.cutoff_squared,
+            species_count: self.species_count,
+            uniform_cutoff_squared: self.uniform_cutoff_squared,
+            radius_rule: self.kernel.radius_cutoff(),
+            with_torque: !K::CENTRAL && !out.torque.is_empty(),
+            committed_index: slots.committed_index,
+            committed_values: slots.committed_values,
+            forces: DisjointWrites::new(&mut out.force[..n]),
+            torques: DisjointWrites::new(out.torque),
+            current_index: DisjointWrites::new(slots.current_index),
+            current_values: DisjointWrites::new(slots.current_values),
         };
+        let sums = DisjointWrites::new(&mut self.block_sums);
+        // SAFETY: the blocks of one phase share no particle (the list's schedule), and each
+        // block writes only its own entry of the sums.
+        let run_block = |block: usize| unsafe { sums.update(block, |s| *s = sweep.block(block)) };
         for phase in 0..list.phase_count() {
             let blocks = list.phase(phase);
             if blocks.len() == 1 {

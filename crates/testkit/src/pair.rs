@@ -53,7 +53,8 @@ impl Claims {
 /// Runs every check the law claims: always [`third_law`], [`angular_momentum`], [`cutoff`],
 /// [`rotation_invariance`] (by a fixed, generic rotation) and [`storage_independence`];
 /// [`dissipation`], [`central`], [`potential`] and [`coulomb`] when claimed; [`central`] and
-/// [`spin_independence`] also whenever the kernel declares [`PairKernel::CENTRAL`].
+/// [`spin_independence`] also whenever the kernel declares [`PairKernel::CENTRAL`], and
+/// [`exact_exchange`] whenever it declares [`PairKernel::ODD_UNDER_EXCHANGE`].
 pub fn check_pair<K: PairKernel>(
     kernel: &K,
     pair: &Pair,
@@ -74,6 +75,9 @@ pub fn check_pair<K: PairKernel>(
     }
     if K::CENTRAL {
         spin_independence(kernel, pair, history)?;
+    }
+    if K::ODD_UNDER_EXCHANGE {
+        exact_exchange(kernel, pair, history)?;
     }
     if claims.potential {
         potential(kernel, pair, history)?;
@@ -149,6 +153,29 @@ pub fn third_law<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -
         if let Some(difference) = mismatch(&ij, &seen_from_j, pair.dist) {
             let detail = format!("evaluated from j, the {difference}{when}");
             return Err(Violation::for_pair("Newton's third law", pair, detail));
+        }
+    }
+    Ok(())
+}
+
+/// What a kernel declaring [`PairKernel::ODD_UNDER_EXCHANGE`] promises, to the bit: seen from j
+/// (i and j exchanged, history mirrored) the force is exactly the opposite, the torques are
+/// exchanged, energy and virial are equal, and the history left is exactly the mirror of the one
+/// left from i; twice in a row. (`PairField` then evaluates a pair listed from the higher id as
+/// given, with its history mirrored, instead of swapping it.)
+pub fn exact_exchange<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -> Result<(), Violation> {
+    const CHECK: &str = "exact exchange (PairKernel::ODD_UNDER_EXCHANGE)";
+    let (mut h_ij, mut h_ji) = (*history, kernel.mirror_history(history));
+    for when in AGAIN {
+        let ij = kernel.evaluate(pair, &mut h_ij);
+        let seen_from_j = kernel.evaluate(&pair.swapped(), &mut h_ji).swapped();
+        if ij != seen_from_j {
+            let detail = format!("F = {} from i, {} from j{when}", ij.force, seen_from_j.force);
+            return Err(Violation::for_pair(CHECK, pair, detail));
+        }
+        if kernel.mirror_history(&h_ji) != h_ij {
+            let detail = format!("the history left from j is not the mirror of the one left from i{when}");
+            return Err(Violation::for_pair(CHECK, pair, detail));
         }
     }
     Ok(())

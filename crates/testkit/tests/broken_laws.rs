@@ -527,3 +527,49 @@ fn a_kernel_declared_central_must_be_central_and_ignore_spins() {
     let v = check(DeclaredCentral { reads_spins: false, rubs: true }).unwrap_err();
     assert_eq!(v.check, "central force", "{v}");
 }
+
+/// A soft repulsion (1 − r) r̂ that keeps its last force as history and declares
+/// [`PairKernel::ODD_UNDER_EXCHANGE`]; with `offset` it adds a constant 10⁻¹² to the force,
+/// which breaks the exchange by far less than the third-law tolerance.
+struct DeclaredOdd {
+    offset: bool,
+}
+
+impl PairKernel for DeclaredOdd {
+    type History = Vec3;
+    const ODD_UNDER_EXCHANGE: bool = true;
+
+    fn species_count(&self) -> u16 {
+        1
+    }
+
+    fn cutoff(&self, _: Species, _: Species) -> Option<f64> {
+        Some(1.0)
+    }
+
+    fn mirror_history(&self, history: &Vec3) -> Vec3 {
+        -*history
+    }
+
+    fn evaluate(&self, pair: &Pair, history: &mut Vec3) -> PairResult {
+        if pair.dist >= 1.0 {
+            *history = Vec3::ZERO;
+            return PairResult::default();
+        }
+        let push = if self.offset { Vec3::splat(1e-12) } else { Vec3::ZERO };
+        let force = (1.0 - pair.dist) * pair.r / pair.dist + push;
+        *history = force;
+        PairResult { force, virial: pair.r.dot(force), ..Default::default() }
+    }
+}
+
+#[test]
+fn a_kernel_declared_odd_under_exchange_must_be_so_to_the_bit() {
+    let claims = Claims { dissipative: false, ..Claims::default() };
+    check_pair(&DeclaredOdd { offset: false }, &moving(), &Vec3::ZERO, &claims).unwrap();
+    let broken = DeclaredOdd { offset: true };
+    // The third law holds to rounding, so only the exact check sees the fault.
+    checks::third_law(&broken, &moving(), &Vec3::ZERO).unwrap();
+    let v = check_pair(&broken, &moving(), &Vec3::ZERO, &claims).unwrap_err();
+    assert_eq!(v.check, "exact exchange (PairKernel::ODD_UNDER_EXCHANGE)", "{v}");
+}

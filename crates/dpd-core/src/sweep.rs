@@ -1,0 +1,231 @@
+//! The inner loop of [`crate::PairField`]: the pairs of one block of rows of a pair list, each
+//! evaluated once, the reactions scattered straight into the partners' accumulators (the list's
+//! schedule keeps the blocks that run at the same time disjoint).
+//!
+//! The scan over a row keeps only the geometry test in the loop. What an interacting pair needs
+//! beyond it (both sites, the history, the kernel, the scatter) sits in [`Sweep::interact`],
+//! which is inlined for kernels without history (DPD: at skin 0 every listed pair interacts) and
+//! called out of line for kernels with history (DEM: most listed pairs of a granular bed do not
+//! touch, and the scan then runs with its few values in registers).
+
+use crate::history::NONE;
+use crate::neighbor::PairList;
+use crate::pair::{evaluate_oriented, Pair, PairKernel, RadiusCutoff, Site};
+use crate::particles::ParticleView;
+use crate::{Domain, Vec3};
+
+/// A slice several threads write into at disjoint indices.
+pub(crate) struct DisjointWrites<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: threads only write disjoint indices (see `update`), so sharing the pointer is sound.
+unsafe impl<T: Send> Sync for DisjointWrites<T> {}
+
+impl<T> DisjointWrites<T> {
+    pub(crate) fn new(slice: &mut [T]) -> Self {
+        Self { ptr: slice.as_mut_ptr(), len: slice.len() }
+    }
+
+    /// Applies `change` to element `k`.
+    ///
+    /// # Safety
+    /// No other thread may access index `k` while this runs.
+    #[inline(always)]
+    pub(crate) unsafe fn update(&self, k: usize, change: impl FnOnce(&mut T)) {
+        assert!(k < self.len);
+        // SAFETY: in bounds (checked) and exclusive (the caller's contract).
+        change(unsafe { &mut *self.ptr.add(k) })
+    }
+}
+
+/// What one evaluation of a pair kernel over a pair list reads and writes.
+pub(crate) struct Sweep<'a, K: PairKernel> {
+    pub(crate) kernel: &'a K,
+    pub(crate) particles: &'a ParticleView<'a>,
+    pub(crate) domain: &'a Domain,
+    pub(crate) list: &'a PairList,
+    /// r_c² per (species of i, species of j), row-major over `species_count` species.
+    pub(crate) cutoff_squared: &'a [f64],
+    pub(crate) species_count: usize,
+    /// Some(r_c²) when every species pair has the same cutoff.
+    pub(crate) uniform_cutoff_squared: Option<f64>,
+    pub(crate) radius_rule: Option<RadiusCutoff>,
+    /// Whether torques are accumulated (a kernel that is not central, particles that rotate).
+    pub(crate) with_torque: bool,
+    /// Committed history: per slot the position of its state in its block's array, or NONE.
+    pub(crate) committed_index: &'a [u32],
+    pub(crate) committed_values: &'a [Vec<K::History>],
+    pub(crate) forces: DisjointWrites<Vec3>,
+    pub(crate) torques: DisjointWrites<Vec3>,
+    pub(crate) current_index: DisjointWrites<u32>,
+    pub(crate) current_values: DisjointWrites<Vec<K::History>>,
+}
+
+// SAFETY: the raw writers are only used at disjoint indices (see `Sweep::block`); the rest is
+// shared read-only.
+unsafe impl<K: PairKernel + Sync> Sync for Sweep<'_, K> where K::History: Send + Sync {}
+
+/// Particle i of the row being scanned.
+struct RowOrigin {
+    index: usize,
+    position: Vec3,
+    velocity: Vec3,
+    site: Site,
+}
+
+/// A listed partner j within the cutoff: its index, its list slot, and the minimum-image
+/// separation r = x_i − x_j with |r|².
+#[derive(Clone, Copy)]
+struct Candidate {
+    j: usize,
+    slot: usize,
+    r: Vec3,
+    r2: f64,
+}
+
+/// Running sums of one block: the reaction and torque on the row's particle i, and the block's
+/// energy and virial.
+#[derive(Default)]
+struct Sums {
+    force: Vec3,
+    torque: Vec3,
+    energy: f64,
+    virial: f64,
+}
+
+impl<K: PairKernel> Sweep<'_, K> {
+    const STATEFUL: bool = std::mem::size_of::<K::History>() > 0;
+
+    /// Evaluates every pair of the rows of block `block` and returns its [energy, virial].
+    ///
+    /// # Safety
+    /// No block that shares a particle with this one (a phase of the list's schedule guarantees
+    /// it) may run at the same time.
+    pub(crate) unsafe fn block(&self, block: usize) -> [f64; 2] {
+        const BLOCK: usize = PairList::BLOCK;
+        let p = self.particles;
+        let n = p.len();
+        let committed = self.committed_values.get(block).map_or(&[][..], Vec::as_slice);
+        let (partners, positions, species, radii) = (self.list.partners(), p.positions, p.species, p.radii);
+        let (domain, uniform, radius_rule, ns) =
+            (self.domain, self.uniform_cutoff_squared, self.radius_rule, self.species_count);
+        let mut sums = Sums::default();
+        for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
+            let row = self.list.row(i);
+            if row.is_empty() {
+                continue;
+            }
+            let origin = RowOrigin {
+                index: i,
+                position: positions[i],
+                velocity: p.velocities[i],
+                site: Site::with_spin(p, i, !K::CENTRAL),
+            };
+            let row_cut = &self.cutoff_squared[species[i].index() * ns..][..ns];
+            let (xi, ri) = (origin.position, origin.site.radius);
+            (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
+            for slot in row {
+                let j = partners[slot] as usize;
+                let r = domain.minimum_image(xi - positions[j]);
+                let r2 = r.length_squared();
+                let mut c2 = match uniform {
+                    Some(c2) => c2,
+                    None => row_cut[species[j].index()],
+                };
+                if let Some(rule) = radius_rule {
+                    let d = rule.distance(ri, radii[j]);
+                    if d * d < c2 {
+                        c2 = d * d;
+                    }
+                }
+                if r2 < c2 {
+                    let candidate = Candidate { j, slot, r, r2 };
+                    // SAFETY: forwarded from the caller.
+                    unsafe {
+                        if Self::STATEFUL {
+                            self.interact_out_of_line(committed, &origin, candidate, &mut sums);
+                        } else {
+                            self.interact(committed, &origin, candidate, &mut sums);
+                        }
+                    }
+                } else if Self::STATEFUL {
+                    // SAFETY: the slot belongs to row i of this block.
+                    unsafe { self.current_index.update(slot, |index| *index = NONE) };
+                }
+            }
+            // SAFETY: row i belongs to this block.
+            unsafe {
+                self.forces.update(i, |f| *f += sums.force);
+                if self.with_torque {
+                    self.torques.update(i, |t| *t += sums.torque);
+                }
+            }
+        }
+        [sums.energy, sums.virial]
+    }
+
+    /// [`Sweep::interact`] as a call, for kernels with history.
+    ///
+    /// # Safety
+    /// As [`Sweep::interact`].
+    #[inline(never)]
+    unsafe fn interact_out_of_line(
+        &self,
+        committed: &[K::History],
+        origin: &RowOrigin,
+        candidate: Candidate,
+        sums: &mut Sums,
+    ) {
+        // SAFETY: forwarded from the caller.
+        unsafe { self.interact(committed, origin, candidate, sums) }
+    }
+
+    /// Evaluates the pair (origin, candidate), adds the reaction on i to `sums`, scatters the
+    /// one on j, and records the pair's new history.
+    ///
+    /// # Safety
+    /// As [`Sweep::block`]; the candidate's slot belongs to the row of `origin`, in the block
+    /// `committed` belongs to.
+    #[inline(always)]
+    unsafe fn interact(&self, committed: &[K::History], origin: &RowOrigin, candidate: Candidate, sums: &mut Sums) {
+        let Candidate { j, slot, r, r2 } = candidate;
+        let p = self.particles;
+        let pair = Pair {
+            r,
+            dist: r2.sqrt(),
+            v: origin.velocity - p.velocities[j],
+            i: origin.site,
+            j: Site::with_spin(p, j, !K::CENTRAL),
+        };
+        let mut state = match self.committed_index.get(slot) {
+            Some(&k) if Self::STATEFUL && k != NONE => committed[k as usize],
+            _ => K::History::default(),
+        };
+        let res = evaluate_oriented(self.kernel, &pair, &mut state);
+        sums.energy += res.energy;
+        sums.virial += res.virial;
+        sums.force += res.force;
+        // SAFETY: j is touched only by this block within the current phase, and the slot and
+        // the block's history array belong to row i of this block (the caller's contract).
+        unsafe {
+            self.forces.update(j, |f| *f -= res.force);
+            if self.with_torque {
+                sums.torque += res.torque_i;
+                self.torques.update(j, |t| *t += res.torque_j);
+            }
+            if Self::STATEFUL {
+                let mut k = NONE;
+                if state != K::History::default() {
+                    let block = origin.index / PairList::BLOCK;
+                    self.current_values.update(block, |values| {
+                        k = values.len() as u32;
+                        values.push(state);
+                    });
+                }
+                self.current_index.update(slot, |index| *index = k);
+            }
+        }
+    }
+}
