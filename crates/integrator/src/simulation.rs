@@ -332,14 +332,14 @@ impl Simulation {
         self.compute_forces()?;
         let spin_finite = self.kick_rotation(0.5 * dt);
         let (x, v, f, inv_m) = self.particles.integration_arrays();
-        let finite = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).fold(
-            || true,
-            |ok, ((v, x), (f, inv_m))| {
+        let probe = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).fold(
+            || Vec3::ZERO,
+            |probe, ((v, x), (f, inv_m))| {
                 *v += (0.5 * dt * inv_m) * *f;
-                ok & v.is_finite() & x.is_finite()
+                probe + non_finite_probe(*v) + non_finite_probe(*x)
             },
         );
-        if finite.reduce(|| true, |a, b| a & b) && spin_finite {
+        if probe.reduce(|| Vec3::ZERO, |a, b| a + b) == Vec3::ZERO && spin_finite {
             return Ok(());
         }
         let p = &self.particles;
@@ -364,13 +364,14 @@ impl Simulation {
             .zip(t.par_iter().zip(inv_i))
             .with_min_len(PARALLEL_CHUNK)
             .fold(
-                || true,
-                |ok, (w, (t, inv_i))| {
+                || Vec3::ZERO,
+                |probe, (w, (t, inv_i))| {
                     *w += (half_dt * inv_i) * *t;
-                    ok & w.is_finite()
+                    probe + non_finite_probe(*w)
                 },
             )
-            .reduce(|| true, |a, b| a & b)
+            .reduce(|| Vec3::ZERO, |a, b| a + b)
+            == Vec3::ZERO
     }
 
     /// Evaluates all force fields for the current configuration (at step [`Simulation::step`]).
@@ -491,4 +492,12 @@ impl Simulation {
     pub fn pressure(&self) -> f64 {
         observables::virial_pressure(self.particles.kinetic_energy(), self.virial, self.domain.volume())
     }
+}
+
+/// Zero for a finite vector, NaN in a component that is infinite or NaN: summed over the
+/// particles, the probes stay exactly zero unless some value is not finite (a blow-up test
+/// without a branch or a comparison per value).
+#[inline(always)]
+fn non_finite_probe(a: Vec3) -> Vec3 {
+    a * 0.0
 }
