@@ -6,6 +6,7 @@ use crate::force::{Accumulators, Channels, ForceField, StepContext};
 use crate::neighbor::SpeciesSet;
 use crate::particles::ParticleView;
 use crate::Vec3;
+use rayon::prelude::*;
 
 /// F = m g on every particle of the chosen species, with potential energy −m g·x; or, with
 /// [`Gravity::with_buoyancy`], the net buoyant weight (m − ρ_f V) g, V = 4/3 π R³.
@@ -76,13 +77,25 @@ impl ForceField for Gravity {
         _channels: Channels<'_>,
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
-        for i in 0..p.len() {
-            if self.species.contains(p.species[i]) {
-                let weight = self.weight(p.masses[i], p.radii[i]);
-                out.force[i] += weight;
-                out.energy -= weight.dot(p.positions[i]);
-            }
-        }
+        // Fixed pieces, set by the particle count alone, and their energies summed in order:
+        // the result does not depend on the number of threads.
+        const PIECES: usize = 64;
+        let n = p.len();
+        let piece = n.div_ceil(PIECES).max(4096);
+        let mut energies = [0.0f64; PIECES];
+        out.force[..n].par_chunks_mut(piece).zip(energies.par_iter_mut()).enumerate().for_each(
+            |(k, (forces, energy))| {
+                let start = k * piece;
+                for (i, f) in (start..).zip(forces.iter_mut()) {
+                    if self.species.contains(p.species[i]) {
+                        let weight = self.weight(p.masses[i], p.radii[i]);
+                        *f += weight;
+                        *energy -= weight.dot(p.positions[i]);
+                    }
+                }
+            },
+        );
+        out.energy += energies.iter().sum::<f64>();
         Ok(())
     }
 }

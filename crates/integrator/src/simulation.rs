@@ -387,8 +387,9 @@ impl Simulation {
             (None, None)
         };
         let split = self.particles.split_for_forces(predicted, predicted_spin)?;
-        split.force.fill(Vec3::ZERO);
-        split.torque.fill(Vec3::ZERO);
+        for accumulator in [&mut *split.force, &mut *split.torque] {
+            accumulator.par_iter_mut().with_min_len(PARALLEL_CHUNK).for_each(|a| *a = Vec3::ZERO);
+        }
         let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
         let ctx =
             StepContext { step: self.step, dt, lambda: self.scheme.lambda(), seed: self.seed, domain: &self.domain };
