@@ -185,7 +185,13 @@ impl Domain {
         Ok(())
     }
 
-    /// Checks that `x` lies inside the box along every closed axis.
+    /// Whether `x` lies inside the box (bounds included) along every closed axis.
+    pub fn contains(&self, x: Vec3) -> bool {
+        (0..3).all(|k| self.is_periodic(k) || (x[k] >= self.lo[k] && x[k] <= self.hi[k]))
+    }
+
+    /// Checks that particle `id` at `x` lies inside the box along the closed axes (the error
+    /// names the axis and the bounds).
     pub fn check_inside(&self, id: u32, x: Vec3) -> Result<()> {
         for k in 0..3 {
             let inside = x[k] >= self.lo[k] && x[k] <= self.hi[k];

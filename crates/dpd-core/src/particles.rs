@@ -363,11 +363,22 @@ impl Particles {
     /// Wraps positions into the box along periodic axes and checks that every particle lies
     /// inside along closed ones.
     pub fn wrap_into(&mut self, domain: &crate::Domain) -> Result<()> {
-        for (&id, x) in self.ids.iter().zip(&mut self.positions) {
-            *x = domain.wrap(*x);
-            domain.check_inside(id, *x)?;
+        use rayon::prelude::*;
+        // Wrapped in pieces, each reporting its first particle outside: the least of those is the
+        // first in storage order, whatever the number of threads.
+        let outside = self
+            .positions
+            .par_chunks_mut(GATHER_CHUNK)
+            .enumerate()
+            .filter_map(|(piece, xs)| {
+                xs.iter_mut().for_each(|x| *x = domain.wrap(*x));
+                xs.iter().position(|&x| !domain.contains(x)).map(|k| piece * GATHER_CHUNK + k)
+            })
+            .min();
+        match outside {
+            Some(i) => domain.check_inside(self.ids[i], self.positions[i]),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// Splits the storage into a view for force evaluation and the force and torque arrays to
@@ -573,8 +584,8 @@ fn gather<T: Copy + Send + Sync>(data: &mut Vec<T>, scratch: &mut Vec<T>, new_to
     std::mem::swap(data, scratch);
 }
 
-/// Elements per parallel task of a gather (smaller arrays are gathered by one thread).
-const GATHER_CHUNK: usize = 16 * 1024;
+/// Elements per parallel task of a gather or a wrap (smaller arrays are done by one thread).
+const GATHER_CHUNK: usize = 4096;
 
 #[cfg(test)]
 mod tests {

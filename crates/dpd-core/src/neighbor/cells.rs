@@ -103,7 +103,7 @@ impl CellList {
         positions
             .par_iter()
             .enumerate()
-            .with_min_len(16 * 1024)
+            .with_min_len(4096)
             .map(
                 |(i, &x)| {
                     if keep(i) {
@@ -207,8 +207,13 @@ impl CellList {
         // them after its re-sort) are scanned in place; otherwise from binned copies.
         let n = positions.len();
         self.in_order = self.members.len() == n
-            && self.members.iter().enumerate().all(|(k, &i)| k == i as usize)
-            && positions.iter().all(|&x| domain.wrap(x) == x);
+            && (reuse
+                || self
+                    .members
+                    .par_chunks(4096)
+                    .enumerate()
+                    .all(|(piece, members)| (piece * 4096..).zip(members).all(|(k, &i)| k == i as usize)))
+            && positions.par_chunks(4096).all(|xs| xs.iter().all(|&x| domain.wrap(x) == x));
         self.member_positions.clear();
         if !self.in_order {
             let members = &self.members;
