@@ -415,6 +415,24 @@ impl Particles {
         (&mut self.angular_velocities, &self.torques, &self.inverse_inertias)
     }
 
+    /// Releases the spare capacity of every per-particle array (pushing particles one by one
+    /// leaves up to twice what they need); a [`crate::Neighbor`]-driven run calls it once at its
+    /// start. The arrays grow again if particles are pushed later.
+    pub fn shrink_to_fit(&mut self) {
+        self.ids.shrink_to_fit();
+        self.species.shrink_to_fit();
+        self.positions.shrink_to_fit();
+        self.velocities.shrink_to_fit();
+        self.forces.shrink_to_fit();
+        self.masses.shrink_to_fit();
+        self.inverse_masses.shrink_to_fit();
+        self.radii.shrink_to_fit();
+        self.angular_velocities.shrink_to_fit();
+        self.torques.shrink_to_fit();
+        self.inverse_inertias.shrink_to_fit();
+        self.index_of_id.shrink_to_fit();
+    }
+
     /// Bytes of heap memory the storage holds (every per-particle array and reused buffer, by
     /// capacity).
     pub fn heap_bytes(&self) -> usize {
@@ -598,6 +616,19 @@ mod tests {
             p.push(ParticleInit::new(Species(k % 2), Vec3::splat(x)).velocity(Vec3::X * x).mass(1.0 + x)).unwrap();
         }
         p
+    }
+
+    #[test]
+    fn shrink_to_fit_leaves_exactly_the_arrays_of_the_particles() {
+        let mut p = Particles::new(1).unwrap();
+        for k in 0..1000 {
+            p.push(ParticleInit::new(Species(0), Vec3::splat(k as f64))).unwrap();
+        }
+        // id, species, position, velocity, force, mass, inverse mass, radius, id index.
+        let exact = 1000 * (4 + 2 + 3 * 24 + 3 * 8 + 4);
+        assert!(p.heap_bytes() > exact, "pushing one by one leaves spare capacity");
+        p.shrink_to_fit();
+        assert_eq!(p.heap_bytes(), exact);
     }
 
     #[test]

@@ -110,6 +110,7 @@ impl SimulationBuilder {
         let seed = self.seed.ok_or(SimError::Missing { setting: "seed" })?;
         let mut particles = self.particles;
         particles.validate()?;
+        particles.shrink_to_fit();
         let mut limits = Vec::new();
         self.forces.time_step_limits(&particles, &mut limits)?;
         let dt = if self.dt_is_cap { limits.iter().map(|l| l.dt).fold(requested, f64::min) } else { requested };
