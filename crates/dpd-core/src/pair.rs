@@ -312,8 +312,19 @@ impl<K: PairKernel> PairField<K> {
                 allowed: "> 0 for at least one species pair",
             });
         }
-        let first = cutoff_squared[0];
-        let uniform_cutoff_squared = (first > 0.0 && cutoff_squared.iter().all(|&c| c == first)).then_some(first);
+        // Uniform if every species pair the channel can list (the groups') has one cutoff: the
+        // pairs of other species pairs never reach the kernel.
+        let (rows, partners) = match groups {
+            Groups::Within(set) => (set, set),
+            Groups::Between(first, second) => (first, second),
+        };
+        let listed = |(a, b): (usize, usize)| rows.contains(Species(a as u16)) && partners.contains(Species(b as u16));
+        let mut listed_cutoffs = (0..ns)
+            .flat_map(|a| (0..ns).map(move |b| (a, b)))
+            .filter(|&ab| listed(ab))
+            .map(|(a, b)| cutoff_squared[a * ns + b]);
+        let first = listed_cutoffs.next().unwrap_or(-1.0);
+        let uniform_cutoff_squared = (first > 0.0 && listed_cutoffs.all(|c| c == first)).then_some(first);
         Ok(Self {
             kernel,
             name: std::any::type_name::<K>().rsplit("::").next().unwrap_or("pair").to_string(),
