@@ -187,25 +187,23 @@ impl Domain {
 
     /// Whether `x` lies inside the box (bounds included) along every closed axis.
     pub fn contains(&self, x: Vec3) -> bool {
-        (0..3).all(|k| self.is_periodic(k) || (x[k] >= self.lo[k] && x[k] <= self.hi[k]))
+        self.closed_axis_outside(x).is_none()
     }
 
     /// Checks that particle `id` at `x` lies inside the box along the closed axes (the error
     /// names the axis and the bounds).
     pub fn check_inside(&self, id: u32, x: Vec3) -> Result<()> {
-        for k in 0..3 {
-            let inside = x[k] >= self.lo[k] && x[k] <= self.hi[k];
-            if !self.is_periodic(k) && !inside {
-                return Err(CoreError::OutsideBox {
-                    id,
-                    axis: AXIS_NAMES[k],
-                    coordinate: x[k],
-                    lo: self.lo[k],
-                    hi: self.hi[k],
-                });
+        match self.closed_axis_outside(x) {
+            None => Ok(()),
+            Some(k) => {
+                Err(CoreError::OutsideBox { id, axis: AXIS_NAMES[k], coordinate: x[k], lo: self.lo[k], hi: self.hi[k] })
             }
         }
-        Ok(())
+    }
+
+    /// The first closed axis along which `x` lies outside the box, if any.
+    fn closed_axis_outside(&self, x: Vec3) -> Option<usize> {
+        (0..3).find(|&k| !self.is_periodic(k) && !(self.lo[k]..=self.hi[k]).contains(&x[k]))
     }
 }
 

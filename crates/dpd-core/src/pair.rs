@@ -250,7 +250,8 @@ pub struct PairField<K: PairKernel> {
     range: f64,
     species_count: usize,
     cutoff_squared: Vec<f64>,
-    /// Some(r_c²) when every species pair interacts with the same cutoff (no per-pair lookup).
+    /// Some(r_c²) when every species pair the channel can list has the same cutoff (no per-pair
+    /// lookup).
     uniform_cutoff_squared: Option<f64>,
     block_sums: Vec<[f64; 2]>,
     history: PairHistory<K::History>,

@@ -49,7 +49,7 @@ pub(crate) struct Sweep<'a, K: PairKernel> {
     /// r_c² per (species of i, species of j), row-major over `species_count` species.
     pub(crate) cutoff_squared: &'a [f64],
     pub(crate) species_count: usize,
-    /// Some(r_c²) when every species pair has the same cutoff.
+    /// Some(r_c²) when every species pair the list can hold has the same cutoff.
     pub(crate) uniform_cutoff_squared: Option<f64>,
     pub(crate) radius_rule: Option<RadiusCutoff>,
     /// Whether torques are accumulated (a kernel that is not central, particles that rotate).

@@ -74,6 +74,9 @@ struct Rows {
 
 const NOT_BINNED: u32 = u32::MAX;
 
+/// Particles per parallel task of the grid's passes over all particles.
+const PIECE: usize = 4096;
+
 impl CellList {
     /// An empty grid.
     pub fn new() -> Self {
@@ -103,7 +106,7 @@ impl CellList {
         positions
             .par_iter()
             .enumerate()
-            .with_min_len(4096)
+            .with_min_len(PIECE)
             .map(
                 |(i, &x)| {
                     if keep(i) {
@@ -210,10 +213,10 @@ impl CellList {
             && (reuse
                 || self
                     .members
-                    .par_chunks(4096)
+                    .par_chunks(PIECE)
                     .enumerate()
-                    .all(|(piece, members)| (piece * 4096..).zip(members).all(|(k, &i)| k == i as usize)))
-            && positions.par_chunks(4096).all(|xs| xs.iter().all(|&x| domain.wrap(x) == x));
+                    .all(|(piece, members)| (piece * PIECE..).zip(members).all(|(k, &i)| k == i as usize)))
+            && positions.par_chunks(PIECE).all(|xs| xs.iter().all(|&x| domain.wrap(x) == x));
         self.member_positions.clear();
         if !self.in_order {
             let members = &self.members;
