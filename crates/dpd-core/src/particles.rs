@@ -133,6 +133,25 @@ impl ParticleView<'_> {
         self.ids.is_empty()
     }
 
+    /// The same view with every per-particle slice cut to [`ParticleView::len`] (panics if one
+    /// is shorter; the angular velocities stay empty if they are): one bound check of an index
+    /// then covers every slice, so loads a kernel does not use can be left out.
+    #[inline(always)]
+    pub(crate) fn cut_to_len(&self) -> ParticleView<'_> {
+        let n = self.len();
+        let spins =
+            if self.angular_velocities.is_empty() { self.angular_velocities } else { &self.angular_velocities[..n] };
+        ParticleView {
+            ids: &self.ids[..n],
+            species: &self.species[..n],
+            positions: &self.positions[..n],
+            velocities: &self.velocities[..n],
+            masses: &self.masses[..n],
+            radii: &self.radii[..n],
+            angular_velocities: spins,
+        }
+    }
+
     /// Angular velocity of particle `index` (zero when nothing rotates).
     #[inline(always)]
     pub fn angular_velocity(&self, index: usize) -> Vec3 {

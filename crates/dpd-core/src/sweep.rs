@@ -105,7 +105,9 @@ impl<K: PairKernel> Sweep<'_, K> {
     /// it) may run at the same time.
     pub(crate) unsafe fn block(&self, block: usize) -> [f64; 2] {
         const BLOCK: usize = PairList::BLOCK;
-        let p = self.particles;
+        // Every slice cut to n: one bound check of j covers all of them.
+        let view = self.particles.cut_to_len();
+        let p = &view;
         let n = p.len();
         let committed = self.committed_values.get(block).map_or(&[][..], Vec::as_slice);
         let (partners, positions, species, radii) = (self.list.partners(), p.positions, p.species, p.radii);
@@ -145,9 +147,9 @@ impl<K: PairKernel> Sweep<'_, K> {
                     // SAFETY: forwarded from the caller.
                     unsafe {
                         if Self::STATEFUL {
-                            self.interact_out_of_line(committed, &origin, candidate, &mut sums);
+                            self.interact_out_of_line(p, committed, &origin, candidate, &mut sums);
                         } else {
-                            self.interact(committed, &origin, candidate, &mut sums);
+                            self.interact(p, committed, &origin, candidate, &mut sums);
                         }
                     }
                 } else if Self::STATEFUL {
@@ -173,25 +175,33 @@ impl<K: PairKernel> Sweep<'_, K> {
     #[inline(never)]
     unsafe fn interact_out_of_line(
         &self,
+        p: &ParticleView<'_>,
         committed: &[K::History],
         origin: &RowOrigin,
         candidate: Candidate,
         sums: &mut Sums,
     ) {
         // SAFETY: forwarded from the caller.
-        unsafe { self.interact(committed, origin, candidate, sums) }
+        unsafe { self.interact(p, committed, origin, candidate, sums) }
     }
 
-    /// Evaluates the pair (origin, candidate), adds the reaction on i to `sums`, scatters the
-    /// one on j, and records the pair's new history.
+    /// Evaluates the pair (origin, candidate) of the particles `p` (the sweep's view cut to
+    /// length), adds the reaction on i to `sums`, scatters the one on j, and records the pair's
+    /// new history.
     ///
     /// # Safety
     /// As [`Sweep::block`]; the candidate's slot belongs to the row of `origin`, in the block
     /// `committed` belongs to.
     #[inline(always)]
-    unsafe fn interact(&self, committed: &[K::History], origin: &RowOrigin, candidate: Candidate, sums: &mut Sums) {
+    unsafe fn interact(
+        &self,
+        p: &ParticleView<'_>,
+        committed: &[K::History],
+        origin: &RowOrigin,
+        candidate: Candidate,
+        sums: &mut Sums,
+    ) {
         let Candidate { j, slot, r, r2 } = candidate;
-        let p = self.particles;
         let pair = Pair {
             r,
             dist: r2.sqrt(),

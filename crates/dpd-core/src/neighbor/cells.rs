@@ -23,6 +23,15 @@ struct Strip {
     after_self: bool,
 }
 
+/// A strip resolved to the slots of its particles, `first..last`, seen through `shift`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Span {
+    first: usize,
+    last: usize,
+    shift: Vec3,
+    after_self: bool,
+}
+
 /// A reusable cell grid. [`CellList::build`] bins the partner group of a channel and scans the
 /// stencil of every row particle (the forward half when pairing one group with itself).
 #[derive(Debug, Clone, Default)]
@@ -70,6 +79,46 @@ struct Rows {
     /// Partner count after each row of the piece.
     ends: Vec<u32>,
     strips: Vec<Strip>,
+    /// The strips of the cell being scanned, as slot ranges.
+    spans: Vec<Span>,
+}
+
+/// The particles of one strip, tested against one row particle.
+struct Candidates<'a> {
+    /// Their (binned) positions.
+    positions: &'a [Vec3],
+    /// The row particle's position, shifted into the strip's image.
+    origin: Vec3,
+    radius_squared: f64,
+    /// The row particle.
+    row: u32,
+}
+
+impl Candidates<'_> {
+    /// Writes the storage indices (from `indices`, one per position) of the candidates closer
+    /// than the radius (and, if `ORDERED`, above the row particle) to the front of `out` and
+    /// returns how many; `ALIASED`: separations by the minimum image. Branch-free compaction:
+    /// every candidate is written, the cursor advances only on a hit. `out` holds at least one
+    /// slot per candidate.
+    #[inline(always)]
+    fn compact<const ALIASED: bool, const ORDERED: bool>(
+        &self,
+        indices: impl Iterator<Item = u32>,
+        domain: &Domain,
+        out: &mut [u32],
+    ) -> usize {
+        assert!(out.len() >= self.positions.len());
+        let mut len = 0;
+        for (&x, j) in self.positions.iter().zip(indices) {
+            let d = if ALIASED { domain.minimum_image(x - self.origin) } else { x - self.origin };
+            // SAFETY: `len` counts the hits before this candidate, so it is at most the
+            // candidate's index, which is below positions.len() <= out.len() (asserted).
+            unsafe { *out.get_unchecked_mut(len) = j };
+            let keep = (d.length_squared() < self.radius_squared) & (!ORDERED | (j > self.row));
+            len += keep as usize;
+        }
+        len
+    }
 }
 
 const NOT_BINNED: u32 = u32::MAX;
@@ -145,8 +194,11 @@ impl CellList {
     /// Bytes of heap memory the grid holds (cells, binned copies, scratch of the parallel build).
     pub fn heap_bytes(&self) -> usize {
         use super::vec_bytes;
-        let scratch: usize =
-            self.scratch.iter().map(|r| vec_bytes(&r.partners) + vec_bytes(&r.ends) + vec_bytes(&r.strips)).sum();
+        let scratch: usize = self
+            .scratch
+            .iter()
+            .map(|r| vec_bytes(&r.partners) + vec_bytes(&r.ends) + vec_bytes(&r.strips) + vec_bytes(&r.spans))
+            .sum();
         vec_bytes(&self.cell_start)
             + vec_bytes(&self.members)
             + vec_bytes(&self.member_positions)
@@ -279,51 +331,108 @@ impl CellList {
 
     /// Finds the partners of rows `rows` into `out` (row ends relative to the piece).
     fn build_rows(&self, search: &Search<'_>, rows: std::ops::Range<usize>, out: &mut Rows) {
-        let Search { spec, species, positions, domain, reach, half, aliased, ordered, radius_squared } = *search;
-        let binned_positions: &[Vec3] = if self.in_order { positions } else { &self.member_positions };
-        out.ends.clear();
-        let partners = &mut out.partners;
+        match (self.in_order, search.aliased, search.ordered) {
+            (true, false, false) => self.build_rows_with::<true, false, false>(search, rows, out),
+            (true, false, true) => self.build_rows_with::<true, false, true>(search, rows, out),
+            (true, true, false) => self.build_rows_with::<true, true, false>(search, rows, out),
+            (true, true, true) => self.build_rows_with::<true, true, true>(search, rows, out),
+            (false, false, false) => self.build_rows_with::<false, false, false>(search, rows, out),
+            (false, false, true) => self.build_rows_with::<false, false, true>(search, rows, out),
+            (false, true, false) => self.build_rows_with::<false, true, false>(search, rows, out),
+            (false, true, true) => self.build_rows_with::<false, true, true>(search, rows, out),
+        }
+    }
+
+    /// [`CellList::build_rows`] for particles scanned in place (`IN_ORDER`: slot k holds
+    /// particle k, inside the box) or from binned copies, with aliased stencil offsets
+    /// (`ALIASED`: separations by the minimum image) or not, keeping only partners above the row
+    /// (`ORDERED`) or all.
+    fn build_rows_with<const IN_ORDER: bool, const ALIASED: bool, const ORDERED: bool>(
+        &self,
+        search: &Search<'_>,
+        rows: std::ops::Range<usize>,
+        out: &mut Rows,
+    ) {
+        let Search { spec, species, positions, domain, reach, half, radius_squared, .. } = *search;
+        let binned_positions: &[Vec3] = if IN_ORDER { positions } else { &self.member_positions };
+        let Rows { partners, len: _, ends, strips, spans } = out;
+        ends.clear();
         let mut len = 0;
         let mut cached_cell = usize::MAX;
+        // Candidates of all spans of the cached cell: an upper bound on a row's partners.
+        let mut candidates_per_row = 0;
+        // In place, row i is slot i: its cell (and the cell's coordinates) are found by walking
+        // the cell starts forward.
+        let mut walked_cell = if IN_ORDER {
+            self.cell_start.partition_point(|&start| start as usize <= rows.start).saturating_sub(1)
+        } else {
+            0
+        };
+        let mut walked_coords = self.cell_of_index(walked_cell);
         for i in rows {
             if spec.in_first(species[i]) {
-                let xi = domain.wrap(positions[i]);
-                let ci = self.cell_coords(domain, xi);
-                let cell = self.cell_index(ci);
-                if cell != cached_cell {
-                    if aliased {
-                        self.stencil_strips(domain, ci, reach, half, aliased, &mut out.strips);
-                    } else {
-                        self.unaliased_strips(domain, ci, reach, half, &mut out.strips);
+                let (xi, cell, ci) = if IN_ORDER {
+                    while self.cell_start[walked_cell + 1] as usize <= i {
+                        walked_cell += 1;
+                        self.next_cell(&mut walked_coords);
                     }
+                    (positions[i], walked_cell, walked_coords)
+                } else {
+                    let xi = domain.wrap(positions[i]);
+                    let ci = self.cell_coords(domain, xi);
+                    (xi, self.cell_index(ci), ci)
+                };
+                if cell != cached_cell {
+                    if ALIASED {
+                        self.stencil_strips(domain, ci, reach, half, true, strips);
+                    } else {
+                        self.unaliased_strips(domain, ci, reach, half, strips);
+                    }
+                    spans.clear();
+                    spans.extend(strips.iter().map(|strip| Span {
+                        first: self.cell_start[strip.first] as usize,
+                        last: self.cell_start[strip.last + 1] as usize,
+                        shift: strip.shift,
+                        after_self: strip.after_self,
+                    }));
+                    candidates_per_row = spans.iter().map(|span| span.last - span.first).sum();
                     cached_cell = cell;
                 }
-                for strip in &out.strips {
-                    let first = if strip.after_self {
-                        self.slot_of[i] as usize + 1
-                    } else {
-                        self.cell_start[strip.first] as usize
+                let needed = len + candidates_per_row;
+                if partners.len() < needed {
+                    // Grow by a quarter, not double: the array is the largest of the list (4
+                    // bytes a pair) and is reused at every rebuild.
+                    let target = needed.max(partners.len() + partners.len() / 4);
+                    partners.reserve_exact(target - partners.len());
+                    partners.resize(target, 0);
+                }
+                for span in spans.iter() {
+                    // The row's own strip starts just after the row particle's slot.
+                    let first = match (span.after_self, IN_ORDER) {
+                        (false, _) => span.first,
+                        (true, true) => i + 1,
+                        (true, false) => self.slot_of[i] as usize + 1,
                     };
-                    let last = self.cell_start[strip.last + 1] as usize;
-                    let needed = len + last.saturating_sub(first);
-                    if partners.len() < needed {
-                        // Grow by a quarter, not double: the array is the largest of the list
-                        // (4 bytes a pair) and is reused at every rebuild.
-                        let target = needed.max(partners.len() + partners.len() / 4);
-                        partners.reserve_exact(target - partners.len());
-                        partners.resize(target, 0);
-                    }
-                    // Branch-free compaction: write every candidate, advance only on a hit.
-                    let origin = xi - strip.shift;
-                    for (&x, &j) in binned_positions[first..last].iter().zip(&self.members[first..last]) {
-                        let d = if aliased { domain.minimum_image(x - origin) } else { x - origin };
-                        partners[len] = j;
-                        let keep = (d.length_squared() < radius_squared) & (!ordered | (j as usize > i));
-                        len += keep as usize;
-                    }
+                    let count = span.last - first;
+                    let candidates = Candidates {
+                        positions: &binned_positions[first..span.last],
+                        origin: xi - span.shift,
+                        radius_squared,
+                        row: i as u32,
+                    };
+                    let out = &mut partners[len..len + count];
+                    len += if IN_ORDER {
+                        candidates.compact::<ALIASED, ORDERED>(first as u32.., domain, out)
+                    } else {
+                        candidates.compact::<ALIASED, ORDERED>(
+                            self.members[first..span.last].iter().copied(),
+                            domain,
+                            out,
+                        )
+                    };
                 }
             }
-            out.ends.push(len as u32);
+            ends.push(len as u32);
         }
         out.len = len;
     }
@@ -476,5 +585,25 @@ impl CellList {
     #[inline(always)]
     fn cell_index(&self, c: [usize; 3]) -> usize {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// Cell coordinates of a linear cell index (the inverse of [`CellList::cell_index`]).
+    fn cell_of_index(&self, cell: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.dims;
+        [cell % nx, (cell / nx) % ny, cell / (nx * ny)]
+    }
+
+    /// Steps cell coordinates `c` to the next linear cell index (x fastest, z slowest).
+    #[inline(always)]
+    fn next_cell(&self, c: &mut [usize; 3]) {
+        c[0] += 1;
+        if c[0] == self.dims[0] {
+            c[0] = 0;
+            c[1] += 1;
+            if c[1] == self.dims[1] {
+                c[1] = 0;
+                c[2] += 1;
+            }
+        }
     }
 }
