@@ -383,18 +383,20 @@ impl CellList {
                     (xi, self.cell_index(ci), ci)
                 };
                 if cell != cached_cell {
-                    if ALIASED {
-                        self.stencil_strips(domain, ci, reach, half, true, strips);
-                    } else {
-                        self.unaliased_strips(domain, ci, reach, half, strips);
+                    if ALIASED || reach != 1 || !self.interior_spans(cell, ci, half, spans) {
+                        if ALIASED {
+                            self.stencil_strips(domain, ci, reach, half, true, strips);
+                        } else {
+                            self.unaliased_strips(domain, ci, reach, half, strips);
+                        }
+                        spans.clear();
+                        spans.extend(strips.iter().map(|strip| Span {
+                            first: self.cell_start[strip.first] as usize,
+                            last: self.cell_start[strip.last + 1] as usize,
+                            shift: strip.shift,
+                            after_self: strip.after_self,
+                        }));
                     }
-                    spans.clear();
-                    spans.extend(strips.iter().map(|strip| Span {
-                        first: self.cell_start[strip.first] as usize,
-                        last: self.cell_start[strip.last + 1] as usize,
-                        shift: strip.shift,
-                        after_self: strip.after_self,
-                    }));
                     candidates_per_row = spans.iter().map(|span| span.last - span.first).sum();
                     cached_cell = cell;
                 }
@@ -435,6 +437,42 @@ impl CellList {
             ends.push(len as u32);
         }
         out.len = len;
+    }
+
+    /// The spans of the stencil (reach 1) of cell `cell` at coordinates `c`, the same and in the
+    /// same order as [`CellList::unaliased_strips`] gives, when the stencil lies inside the grid
+    /// (no wrap, no face): each (y, z) row is then the three cells around the centre's
+    /// neighbour in that row, at a fixed offset in the linear index. Returns false, leaving
+    /// `out` as it was, for other cells. About three cells in four of a 20³ grid are interior.
+    #[inline(always)]
+    fn interior_spans(&self, cell: usize, c: [usize; 3], half: bool, out: &mut Vec<Span>) -> bool {
+        let [nx, ny, nz] = self.dims;
+        // The half stencil reaches z + 1 only; the full one z - 1 too.
+        let z_inside = c[2] + 1 < nz && (half || c[2] >= 1);
+        if !(c[0] >= 1 && c[0] + 1 < nx && c[1] >= 1 && c[1] + 1 < ny && z_inside) {
+            return false;
+        }
+        out.clear();
+        let dzs = if half { 0..=1 } else { -1..=1 };
+        for dz in dzs {
+            for dy in -1isize..=1 {
+                if half && dz == 0 && dy < 0 {
+                    continue;
+                }
+                let own_row = half && dz == 0 && dy == 0;
+                // The neighbour of `cell` in this row; the strip spans it and its x neighbours
+                // (from `cell` itself in the own row of the half stencil).
+                let centre = cell.wrapping_add_signed(dz * (nx * ny) as isize + dy * nx as isize);
+                let from = if own_row { centre } else { centre - 1 };
+                out.push(Span {
+                    first: self.cell_start[from] as usize,
+                    last: self.cell_start[centre + 2] as usize,
+                    shift: Vec3::ZERO,
+                    after_self: own_row,
+                });
+            }
+        }
+        true
     }
 
     /// The strips of [`CellList::stencil_strips`] when offsets do not alias (every periodic axis
@@ -604,6 +642,58 @@ impl CellList {
                 c[1] = 0;
                 c[2] += 1;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::Boundary;
+
+    /// The interior shortcut gives, for every cell it accepts, exactly the spans (same slots,
+    /// same order) the general strips resolve to, for half and full stencils, periodic and closed
+    /// axes; and it accepts the cells whose stencil lies inside the grid.
+    #[test]
+    fn interior_spans_match_the_general_strips() {
+        for boundary in [[Boundary::Periodic; 3], [Boundary::Periodic, Boundary::Periodic, Boundary::Closed]] {
+            let domain = Domain::new(Vec3::ZERO, Vec3::new(5.0, 4.0, 6.0), boundary).unwrap();
+            // A few particles per cell of edge 1, in storage order.
+            let positions: Vec<Vec3> = (0..400)
+                .map(|k| {
+                    let u = |a: u64| ((k as u64 * a) % 1009) as f64 / 1009.0;
+                    Vec3::new(5.0 * u(389), 4.0 * u(601), 6.0 * u(823))
+                })
+                .collect();
+            let mut grid = CellList::new();
+            grid.bin(&positions, &domain, 1.0, |_| true);
+            assert_eq!(grid.dims, [5, 4, 6]);
+            let mut accepted = 0;
+            for half in [true, false] {
+                for cell in 0..5 * 4 * 6 {
+                    let c = grid.cell_of_index(cell);
+                    assert_eq!(grid.cell_index(c), cell);
+                    let mut strips = Vec::new();
+                    grid.unaliased_strips(&domain, c, 1, half, &mut strips);
+                    let general: Vec<Span> = strips
+                        .iter()
+                        .map(|s| Span {
+                            first: grid.cell_start[s.first] as usize,
+                            last: grid.cell_start[s.last + 1] as usize,
+                            shift: s.shift,
+                            after_self: s.after_self,
+                        })
+                        .collect();
+                    let mut spans = Vec::new();
+                    let inside = c[0] >= 1 && c[0] <= 3 && c[1] >= 1 && c[1] <= 2 && c[2] <= 4 && (half || c[2] >= 1);
+                    assert_eq!(grid.interior_spans(cell, c, half, &mut spans), inside, "cell {c:?}");
+                    if inside {
+                        assert_eq!(spans, general, "cell {c:?}, half {half}");
+                        accepted += 1;
+                    }
+                }
+            }
+            assert_eq!(accepted, 3 * 2 * 5 + 3 * 2 * 4);
         }
     }
 }
