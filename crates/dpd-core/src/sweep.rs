@@ -4,9 +4,10 @@
 //!
 //! The scan over a row keeps only the geometry test in the loop. What an interacting pair needs
 //! beyond it (both sites, the history, the kernel, the scatter) sits in [`Sweep::interact`],
-//! which is inlined for kernels without history (DPD: at skin 0 every listed pair interacts) and
-//! called out of line for kernels with history (DEM: most listed pairs of a granular bed do not
-//! touch, and the scan then runs with its few values in registers).
+//! which is inlined for kernels without history (DPD: at skin 0 every listed pair interacts). For
+//! kernels with history (DEM: most listed pairs of a granular bed do not touch) the scan only
+//! collects a row's interacting pairs, which are then evaluated out of line, so the scan's loop
+//! makes no call and runs with its values in registers.
 
 use crate::history::NONE;
 use crate::neighbor::PairList;
@@ -15,6 +16,7 @@ use crate::particles::ParticleView;
 use crate::{Domain, Vec3};
 
 /// A slice several threads write into at disjoint indices.
+#[derive(Clone, Copy)]
 pub(crate) struct DisjointWrites<T> {
     ptr: *mut T,
     len: usize,
@@ -85,6 +87,25 @@ struct Candidate {
     r2: f64,
 }
 
+/// The interacting candidates of a row not yet evaluated (kernels with history): the scan
+/// collects them and evaluates them after the row, or when full, so its own loop makes no call
+/// and keeps its values in registers. The order of evaluation stays the order of the slots.
+struct Pending {
+    items: [Candidate; Pending::CAPACITY],
+    len: usize,
+}
+
+impl Pending {
+    const CAPACITY: usize = 32;
+}
+
+impl Default for Pending {
+    fn default() -> Self {
+        let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0 };
+        Self { items: [none; Self::CAPACITY], len: 0 }
+    }
+}
+
 /// Running sums of one block: the reaction and torque on the row's particle i, and the block's
 /// energy and virial.
 #[derive(Default)]
@@ -104,6 +125,23 @@ impl<K: PairKernel> Sweep<'_, K> {
     /// No block that shares a particle with this one (a phase of the list's schedule guarantees
     /// it) may run at the same time.
     pub(crate) unsafe fn block(&self, block: usize) -> [f64; 2] {
+        // SAFETY: forwarded from the caller.
+        unsafe {
+            match (self.uniform_cutoff_squared.is_some(), self.radius_rule.is_some()) {
+                (false, false) => self.block_with::<false, false>(block),
+                (false, true) => self.block_with::<false, true>(block),
+                (true, false) => self.block_with::<true, false>(block),
+                (true, true) => self.block_with::<true, true>(block),
+            }
+        }
+    }
+
+    /// [`Sweep::block`] with one cutoff for every pair (`UNIFORM`) or one per species pair, and
+    /// with a cutoff that shrinks with the radii (`RADIUS_RULE`) or not, decided once per block.
+    ///
+    /// # Safety
+    /// As [`Sweep::block`].
+    unsafe fn block_with<const UNIFORM: bool, const RADIUS_RULE: bool>(&self, block: usize) -> [f64; 2] {
         const BLOCK: usize = PairList::BLOCK;
         // Every slice cut to n: one bound check of j covers all of them.
         let view = self.particles.cut_to_len();
@@ -111,9 +149,15 @@ impl<K: PairKernel> Sweep<'_, K> {
         let n = p.len();
         let committed = self.committed_values.get(block).map_or(&[][..], Vec::as_slice);
         let (partners, positions, species, radii) = (self.list.partners(), p.positions, p.species, p.radii);
-        let (domain, uniform, radius_rule, ns) =
-            (self.domain, self.uniform_cutoff_squared, self.radius_rule, self.species_count);
+        // Local copies: the writes through raw pointers below could alias anything, so values
+        // read through references would be loaded again at every pair.
+        let domain = self.domain.clone();
+        let current_index = self.current_index;
+        let uniform = self.uniform_cutoff_squared.unwrap_or(0.0);
+        let rule = self.radius_rule.unwrap_or(RadiusCutoff { slope: 0.0, offset: 0.0 });
+        let ns = self.species_count;
         let mut sums = Sums::default();
+        let mut pending = Pending::default();
         for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
             let row = self.list.row(i);
             if row.is_empty() {
@@ -132,11 +176,8 @@ impl<K: PairKernel> Sweep<'_, K> {
                 let j = partners[slot] as usize;
                 let r = domain.minimum_image(xi - positions[j]);
                 let r2 = r.length_squared();
-                let mut c2 = match uniform {
-                    Some(c2) => c2,
-                    None => row_cut[species[j].index()],
-                };
-                if let Some(rule) = radius_rule {
+                let mut c2 = if UNIFORM { uniform } else { row_cut[species[j].index()] };
+                if RADIUS_RULE {
                     let d = rule.distance(ri, radii[j]);
                     if d * d < c2 {
                         c2 = d * d;
@@ -144,18 +185,25 @@ impl<K: PairKernel> Sweep<'_, K> {
                 }
                 if r2 < c2 {
                     let candidate = Candidate { j, slot, r, r2 };
-                    // SAFETY: forwarded from the caller.
-                    unsafe {
-                        if Self::STATEFUL {
-                            self.interact_out_of_line(p, committed, &origin, candidate, &mut sums);
-                        } else {
-                            self.interact(p, committed, &origin, candidate, &mut sums);
+                    if Self::STATEFUL {
+                        pending.items[pending.len] = candidate;
+                        pending.len += 1;
+                        if pending.len == Pending::CAPACITY {
+                            // SAFETY: forwarded from the caller.
+                            unsafe { self.interact_pending(p, committed, &origin, &mut pending, &mut sums) };
                         }
+                    } else {
+                        // SAFETY: forwarded from the caller.
+                        unsafe { self.interact(p, committed, &origin, candidate, &mut sums) };
                     }
                 } else if Self::STATEFUL {
                     // SAFETY: the slot belongs to row i of this block.
-                    unsafe { self.current_index.update(slot, |index| *index = NONE) };
+                    unsafe { current_index.update(slot, |index| *index = NONE) };
                 }
+            }
+            if Self::STATEFUL && pending.len > 0 {
+                // SAFETY: forwarded from the caller.
+                unsafe { self.interact_pending(p, committed, &origin, &mut pending, &mut sums) };
             }
             // SAFETY: row i belongs to this block.
             unsafe {
@@ -168,21 +216,25 @@ impl<K: PairKernel> Sweep<'_, K> {
         [sums.energy, sums.virial]
     }
 
-    /// [`Sweep::interact`] as a call, for kernels with history.
+    /// [`Sweep::interact`] for each pending candidate in turn, out of line (kernels with
+    /// history); empties `pending`.
     ///
     /// # Safety
-    /// As [`Sweep::interact`].
+    /// As [`Sweep::interact`], for every pending candidate.
     #[inline(never)]
-    unsafe fn interact_out_of_line(
+    unsafe fn interact_pending(
         &self,
         p: &ParticleView<'_>,
         committed: &[K::History],
         origin: &RowOrigin,
-        candidate: Candidate,
+        pending: &mut Pending,
         sums: &mut Sums,
     ) {
-        // SAFETY: forwarded from the caller.
-        unsafe { self.interact(p, committed, origin, candidate, sums) }
+        for &candidate in &pending.items[..pending.len] {
+            // SAFETY: forwarded from the caller.
+            unsafe { self.interact(p, committed, origin, candidate, sums) }
+        }
+        pending.len = 0;
     }
 
     /// Evaluates the pair (origin, candidate) of the particles `p` (the sweep's view cut to
