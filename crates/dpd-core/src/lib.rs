@@ -46,5 +46,5 @@ pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext, TimeS
 pub use history::HistoryEntry;
 pub use neighbor::{BruteForce, ChannelId, ChannelSpec, Groups, Neighbor, PairList, SpeciesSet, VerletList};
 pub use pair::{evaluate_oriented, Pair, PairField, PairKernel, PairResult, RadiusCutoff, Site};
-pub use particles::{ForceSplit, ParticleInit, ParticleView, Particles, Species};
+pub use particles::{ForceSplit, ParticleInit, ParticleView, Particles, RotationArrays, Species};
 pub use wall::{Plane, PlaneWalls};

@@ -159,6 +159,24 @@ impl ParticleView<'_> {
     }
 }
 
+/// The rotational state an integrator advances ([`Particles::rotation_arrays`]): per particle
+/// (empty when nothing rotates) the angular velocity, torque and inverse moment of inertia (0:
+/// does not rotate), and the particles that do rotate.
+#[derive(Debug)]
+pub struct RotationArrays<'a> {
+    /// Angular velocities.
+    pub angular_velocities: &'a mut [Vec3],
+    /// Torques.
+    pub torques: &'a [Vec3],
+    /// Inverse moments of inertia (0 for particles that neither rotate nor spin, fixed ones
+    /// included).
+    pub inverse_inertias: &'a [f64],
+    /// Ids of the particles with an inverse moment of inertia > 0, in push order.
+    pub spinning_ids: &'a [u32],
+    /// Storage index of each id.
+    pub index_of_id: &'a [u32],
+}
+
 /// Particle storage: one array per quantity, all of the same length.
 ///
 /// The rotational arrays (angular velocity, torque, inverse moment of inertia) exist only once a
@@ -183,6 +201,8 @@ pub struct Particles {
     inverse_inertias: Vec<f64>,
     /// Whether the rotational arrays are in use.
     rotating: bool,
+    /// Ids of the particles that rotate (inverse moment of inertia > 0), in push order.
+    spinning_ids: Vec<u32>,
     index_of_id: Vec<u32>,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
@@ -253,6 +273,9 @@ impl Particles {
             self.angular_velocities.push(if rotating { init.angular_velocity } else { Vec3::ZERO });
             self.torques.push(Vec3::ZERO);
             self.inverse_inertias.push(if rotating { mobility / inertia } else { 0.0 });
+            if rotating && mobility > 0.0 {
+                self.spinning_ids.push(id);
+            }
         }
         self.ids.push(id);
         self.species.push(init.species);
@@ -428,10 +451,16 @@ impl Particles {
         (&mut self.positions, &mut self.velocities, &self.forces, &self.inverse_masses)
     }
 
-    /// Mutable angular velocities, torques and inverse moments of inertia at once (for
-    /// integrators; empty when nothing rotates).
-    pub fn rotation_arrays(&mut self) -> (&mut [Vec3], &[Vec3], &[f64]) {
-        (&mut self.angular_velocities, &self.torques, &self.inverse_inertias)
+    /// Mutable angular velocities with the torques and inverse moments of inertia, and which
+    /// particles rotate, at once (for integrators; the arrays are empty when nothing rotates).
+    pub fn rotation_arrays(&mut self) -> RotationArrays<'_> {
+        RotationArrays {
+            angular_velocities: &mut self.angular_velocities,
+            torques: &self.torques,
+            inverse_inertias: &self.inverse_inertias,
+            spinning_ids: &self.spinning_ids,
+            index_of_id: &self.index_of_id,
+        }
     }
 
     /// Releases the spare capacity of every per-particle array (pushing particles one by one
@@ -449,6 +478,7 @@ impl Particles {
         self.angular_velocities.shrink_to_fit();
         self.torques.shrink_to_fit();
         self.inverse_inertias.shrink_to_fit();
+        self.spinning_ids.shrink_to_fit();
         self.index_of_id.shrink_to_fit();
     }
 
@@ -467,6 +497,7 @@ impl Particles {
             + bytes(&self.angular_velocities)
             + bytes(&self.torques)
             + bytes(&self.inverse_inertias)
+            + bytes(&self.spinning_ids)
             + bytes(&self.index_of_id)
             + bytes(&self.scratch_vec3)
             + bytes(&self.scratch_f64)
@@ -689,6 +720,23 @@ mod tests {
         let mut p = three();
         p.velocities_mut()[1].y = f64::INFINITY;
         assert!(matches!(p.validate(), Err(CoreError::NonFinite { id: 1, field: "velocity", .. })));
+    }
+
+    #[test]
+    fn the_spinning_particles_are_those_with_an_inverse_inertia_and_survive_a_permutation() {
+        let mut p = Particles::new(1).unwrap();
+        let at = Vec3::splat(1.0);
+        p.push(ParticleInit::new(Species(0), at)).unwrap(); // point particle: does not rotate
+        p.push(ParticleInit::new(Species(0), at).radius(0.5)).unwrap(); // a sphere: rotates
+        p.push(ParticleInit::new(Species(0), at).radius(0.5).fixed()).unwrap(); // held: does not
+        p.push(ParticleInit::new(Species(0), at).radius(0.5)).unwrap();
+        p.permute(&[3, 2, 1, 0]);
+        for (&id, &inv) in p.ids().iter().zip(p.inverse_inertias()) {
+            assert_eq!(inv > 0.0, [1, 3].contains(&id), "particle {id}");
+        }
+        let r = p.rotation_arrays();
+        assert_eq!(r.spinning_ids, &[1, 3]);
+        assert_eq!(r.spinning_ids.iter().map(|&id| r.index_of_id[id as usize]).collect::<Vec<_>>(), [2, 0]);
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! The simulation driver: particles, box, force fields, neighbour structure and time stepping.
 
 use dpd_core::{
-    Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, Reflection, StepContext,
-    TimeStepLimit, Vec3, VerletList,
+    Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, Reflection, RotationArrays,
+    StepContext, TimeStepLimit, Vec3, VerletList,
 };
 
 use rayon::prelude::*;
@@ -20,6 +20,10 @@ fn predict(out: &mut Vec<Vec3>, rate: &[Vec3], push: &[Vec3], inverse: &[f64], s
 
 /// Particles per parallel work item of the element-wise integration loops.
 const PARALLEL_CHUNK: usize = 4096;
+
+/// The rotational kick visits only the rotating particles when fewer than one in this many
+/// rotate.
+const SPARSE_SPIN_FRACTION: usize = 8;
 
 /// Builds a [`Simulation`]; `time_step` and `seed` are required.
 pub struct SimulationBuilder {
@@ -358,9 +362,21 @@ impl Simulation {
         Err(SimError::BlowUp { step: self.step, id: p.ids()[i], quantity, value })
     }
 
-    /// ω += `half_dt` T / I for every rotating particle; returns whether every ω is finite.
+    /// ω += `half_dt` T / I for every rotating particle; returns whether every rotating
+    /// particle's ω is finite. Where few particles rotate (grains in a fluid) only those are
+    /// visited; the others' ω would not change (I⁻¹ = 0).
     fn kick_rotation(&mut self, half_dt: f64) -> bool {
-        let (w, t, inv_i) = self.particles.rotation_arrays();
+        let RotationArrays { angular_velocities: w, torques: t, inverse_inertias: inv_i, spinning_ids, index_of_id } =
+            self.particles.rotation_arrays();
+        if spinning_ids.len() * SPARSE_SPIN_FRACTION < w.len() {
+            let mut probe = Vec3::ZERO;
+            for &id in spinning_ids {
+                let i = index_of_id[id as usize] as usize;
+                w[i] += (half_dt * inv_i[i]) * t[i];
+                probe += non_finite_probe(w[i]);
+            }
+            return probe == Vec3::ZERO;
+        }
         w.par_iter_mut()
             .zip(t.par_iter().zip(inv_i))
             .with_min_len(PARALLEL_CHUNK)
