@@ -407,9 +407,26 @@ impl<K: PairKernel> ForceField for PairField<K> {
         self.kernel.begin_step(ctx);
         self.history.begin(ctx.step, list, p.ids);
         let n = p.len();
+        let with_torque = !K::CENTRAL && !out.torque.is_empty();
+        // The lengths every write of the sweep relies on, checked once here.
+        for (field, len, wanted) in [
+            ("particle count of the pair list", list.particle_count(), n),
+            ("force accumulator length", out.force.len().min(n), n),
+            ("torque accumulator length", if with_torque { out.torque.len().min(n) } else { n }, n),
+        ] {
+            if len != wanted {
+                return Err(CoreError::OutOfRange { field, value: len as f64, allowed: "one entry per particle" });
+            }
+        }
         self.block_sums.clear();
         self.block_sums.resize(n.div_ceil(crate::PairList::BLOCK), [0.0; 2]);
         let slots = self.history.slots();
+        // The history's arrays cover the list (the history was just aligned to it).
+        let stateful = std::mem::size_of::<K::History>() > 0;
+        assert!(
+            !stateful
+                || (slots.current_index.len() >= list.len() && slots.current_values.len() >= self.block_sums.len())
+        );
         let sweep = Sweep {
             kernel: &self.kernel,
             particles: p,
@@ -419,7 +436,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
             species_count: self.species_count,
             uniform_cutoff_squared: self.uniform_cutoff_squared,
             radius_rule: self.kernel.radius_cutoff(),
-            with_torque: !K::CENTRAL && !out.torque.is_empty(),
+            with_torque,
             committed_index: slots.committed_index,
             committed_values: slots.committed_values,
             forces: DisjointWrites::new(&mut out.force[..n]),

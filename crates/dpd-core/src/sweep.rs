@@ -33,11 +33,12 @@ impl<T> DisjointWrites<T> {
     /// Applies `change` to element `k`.
     ///
     /// # Safety
-    /// No other thread may access index `k` while this runs.
+    /// `k` must be below the slice's length (checked only in debug builds: the sweep checks its
+    /// lengths once per evaluation), and no other thread may access index `k` while this runs.
     #[inline(always)]
     pub(crate) unsafe fn update(&self, k: usize, change: impl FnOnce(&mut T)) {
-        assert!(k < self.len);
-        // SAFETY: in bounds (checked) and exclusive (the caller's contract).
+        debug_assert!(k < self.len);
+        // SAFETY: in bounds and exclusive (the caller's contract).
         change(unsafe { &mut *self.ptr.add(k) })
     }
 }

@@ -120,3 +120,32 @@ fn the_dpd_field_passes_the_field_checks() {
     let closed = Domain::new(Vec3::ZERO, Vec3::splat(5.0), [dpd_core::Boundary::Closed; 3]).unwrap();
     momentum_balance(&mut dpd(25.0, 4.5, 1.0), &fluid, &closed, &at).unwrap();
 }
+
+/// A pair list built for other particles, or a force accumulator too short, is refused with a
+/// typed error naming what does not fit, before any write (the sweep's writes rely on it).
+#[test]
+fn mismatched_lists_and_accumulators_are_refused() {
+    let domain = Domain::periodic_cube(5.0).unwrap();
+    let fluid = init::random_fluid(&domain, 3.0, 1.0, 5).unwrap();
+    let mut field = dpd(25.0, 4.5, 1.0);
+    let mut neighbor = VerletList::new(0.3).unwrap();
+    let ids: Vec<ChannelId> = field.channels().into_iter().map(|s| neighbor.add_channel(s, &domain).unwrap()).collect();
+    let mut particles = fluid.clone();
+    neighbor.update(&mut particles, &domain).unwrap();
+    let ctx = StepContext::new(3, 0.04, 99, &domain);
+    let field_error = |particles: &Particles, force: &mut [Vec3], field: &mut PairField<DpdKernel>| {
+        let mut out = Accumulators { force, torque: &mut [], energy: 0.0, virial: 0.0 };
+        match field.accumulate(&ctx, &particles.view(), Channels::new(&neighbor, &ids), &mut out) {
+            Err(dpd_core::CoreError::OutOfRange { field, .. }) => Some(field),
+            Err(other) => panic!("unexpected error {other}"),
+            Ok(()) => None,
+        }
+    };
+    let n = particles.len();
+    assert_eq!(field_error(&particles, &mut vec![Vec3::ZERO; n], &mut field), None);
+    assert_eq!(field_error(&particles, &mut vec![Vec3::ZERO; n - 1], &mut field), Some("force accumulator length"));
+    // The same list handed the particles with one more pushed.
+    let mut more = particles.clone();
+    more.push(ParticleInit::new(Species(0), Vec3::splat(1.0))).unwrap();
+    assert_eq!(field_error(&more, &mut vec![Vec3::ZERO; n + 1], &mut field), Some("particle count of the pair list"));
+}
