@@ -422,9 +422,8 @@ impl<K: PairKernel> ForceField for PairField<K> {
         self.block_sums.resize(n.div_ceil(crate::PairList::BLOCK), [0.0; 2]);
         let slots = self.history.slots();
         // The history's arrays cover the list (the history was just aligned to it).
-        let stateful = std::mem::size_of::<K::History>() > 0;
         assert!(
-            !stateful
+            !Sweep::<K>::STATEFUL
                 || (slots.current_index.len() >= list.len() && slots.current_values.len() >= self.block_sums.len())
         );
         let sweep = Sweep {

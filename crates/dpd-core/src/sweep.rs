@@ -44,6 +44,11 @@ impl<T> DisjointWrites<T> {
 }
 
 /// What one evaluation of a pair kernel over a pair list reads and writes.
+///
+/// Its writes are bound-checked only in debug builds: whoever builds it ([`crate::PairField`])
+/// must ensure that `forces` (and `torques`, when `with_torque`) hold an entry per particle of
+/// `particles`, that the list was built for those particles, and, for kernels with history, that
+/// `current_index` holds an entry per slot of the list and `current_values` one per block.
 pub(crate) struct Sweep<'a, K: PairKernel> {
     pub(crate) kernel: &'a K,
     pub(crate) particles: &'a ParticleView<'a>,
@@ -118,7 +123,8 @@ struct Sums {
 }
 
 impl<K: PairKernel> Sweep<'_, K> {
-    const STATEFUL: bool = std::mem::size_of::<K::History>() > 0;
+    /// Whether the kernel keeps a history per pair.
+    pub(crate) const STATEFUL: bool = std::mem::size_of::<K::History>() > 0;
 
     /// Evaluates every pair of the rows of block `block` and returns its [energy, virial].
     ///

@@ -126,11 +126,10 @@ fn the_dpd_field_passes_the_field_checks() {
 #[test]
 fn mismatched_lists_and_accumulators_are_refused() {
     let domain = Domain::periodic_cube(5.0).unwrap();
-    let fluid = init::random_fluid(&domain, 3.0, 1.0, 5).unwrap();
+    let mut particles = init::random_fluid(&domain, 3.0, 1.0, 5).unwrap();
     let mut field = dpd(25.0, 4.5, 1.0);
     let mut neighbor = VerletList::new(0.3).unwrap();
     let ids: Vec<ChannelId> = field.channels().into_iter().map(|s| neighbor.add_channel(s, &domain).unwrap()).collect();
-    let mut particles = fluid.clone();
     neighbor.update(&mut particles, &domain).unwrap();
     let ctx = StepContext::new(3, 0.04, 99, &domain);
     let field_error = |particles: &Particles, force: &mut [Vec3], field: &mut PairField<DpdKernel>| {
