@@ -101,9 +101,13 @@ proptest! {
     }
 
     /// At rest and at the step points (no dashpot estimate), a fresh contact's force is −∇ of
-    /// its elastic energy ½ k_n δ².
+    /// its elastic energy ½ k_n δ². Pairs within 10⁻⁴ of touching are left out: there U'' jumps
+    /// from 0 to k_n, and the check's central difference (step 10⁻⁶ |r|) straddling the jump is
+    /// off by about k_n h / 4 while F and U are 0 (a flaw of the estimate, not of the law).
     #[test]
     fn at_rest_the_force_is_the_elastic_energy_gradient(c in case(ContactTiming::StepPoints)) {
+        let overlap = c.pair.i.radius + c.pair.j.radius - c.pair.dist;
+        prop_assume!(overlap.abs() > 1e-4 * c.pair.dist);
         testkit::pair::potential(&c.kernel, &c.pair, &ContactHistory::default())?;
     }
 
