@@ -30,6 +30,12 @@ impl<T> DisjointWrites<T> {
         Self { ptr: slice.as_mut_ptr(), len: slice.len() }
     }
 
+    /// The address of element `k` (for prefetching; not dereferenced).
+    #[inline(always)]
+    pub(crate) fn address(&self, k: usize) -> *const T {
+        self.ptr.wrapping_add(k)
+    }
+
     /// Applies `change` to element `k`.
     ///
     /// # Safety
@@ -74,6 +80,21 @@ pub(crate) struct Sweep<'a, K: PairKernel> {
 // SAFETY: the raw writers are only used at disjoint indices (see `Sweep::block`); the rest is
 // shared read-only.
 unsafe impl<K: PairKernel + Sync> Sync for Sweep<'_, K> where K::History: Send + Sync {}
+
+/// How many partners ahead the scan of long rows ([`PairList::has_long_rows`]) prefetches.
+const PREFETCH_AHEAD: usize = 8;
+
+/// Asks the processor to bring the cache line of `address` closer (a hint; never faults).
+#[inline(always)]
+fn prefetch<T>(address: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is only a hint and never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(address.cast::<i8>())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = address;
+}
 
 /// Particle i of the row being scanned.
 struct RowOrigin {
@@ -134,21 +155,32 @@ impl<K: PairKernel> Sweep<'_, K> {
     pub(crate) unsafe fn block(&self, block: usize) -> [f64; 2] {
         // SAFETY: forwarded from the caller.
         unsafe {
-            match (self.uniform_cutoff_squared.is_some(), self.radius_rule.is_some()) {
-                (false, false) => self.block_with::<false, false>(block),
-                (false, true) => self.block_with::<false, true>(block),
-                (true, false) => self.block_with::<true, false>(block),
-                (true, true) => self.block_with::<true, true>(block),
+            // Contact laws (kernels with history) list short rows of nearby grains: they are never
+            // prefetched for.
+            let long = !Self::STATEFUL && self.list.has_long_rows();
+            match (self.uniform_cutoff_squared.is_some(), self.radius_rule.is_some(), long) {
+                (false, false, false) => self.block_with::<false, false, false>(block),
+                (false, true, false) => self.block_with::<false, true, false>(block),
+                (true, false, false) => self.block_with::<true, false, false>(block),
+                (true, true, false) => self.block_with::<true, true, false>(block),
+                (false, false, true) => self.block_with::<false, false, true>(block),
+                (false, true, true) => self.block_with::<false, true, true>(block),
+                (true, false, true) => self.block_with::<true, false, true>(block),
+                (true, true, true) => self.block_with::<true, true, true>(block),
             }
         }
     }
 
-    /// [`Sweep::block`] with one cutoff for every pair (`UNIFORM`) or one per species pair, and
-    /// with a cutoff that shrinks with the radii (`RADIUS_RULE`) or not, decided once per block.
+    /// [`Sweep::block`] with one cutoff for every pair (`UNIFORM`) or one per species pair, with a
+    /// cutoff that shrinks with the radii (`RADIUS_RULE`) or not, and prefetching the partners'
+    /// data a few slots ahead (`PREFETCH`, for lists of long rows) or not.
     ///
     /// # Safety
     /// As [`Sweep::block`].
-    unsafe fn block_with<const UNIFORM: bool, const RADIUS_RULE: bool>(&self, block: usize) -> [f64; 2] {
+    unsafe fn block_with<const UNIFORM: bool, const RADIUS_RULE: bool, const PREFETCH: bool>(
+        &self,
+        block: usize,
+    ) -> [f64; 2] {
         const BLOCK: usize = PairList::BLOCK;
         // Every slice cut to n: one bound check of j covers all of them.
         let view = self.particles.cut_to_len();
@@ -179,7 +211,14 @@ impl<K: PairKernel> Sweep<'_, K> {
             let row_cut = &self.cutoff_squared[species[i].index() * ns..][..ns];
             let (xi, ri) = (origin.position, origin.site.radius);
             (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
+            let row_end = row.end;
             for slot in row {
+                if PREFETCH && slot + PREFETCH_AHEAD < row_end {
+                    let ahead = partners[slot + PREFETCH_AHEAD] as usize;
+                    prefetch(positions.as_ptr().wrapping_add(ahead));
+                    prefetch(p.velocities.as_ptr().wrapping_add(ahead));
+                    prefetch(self.forces.address(ahead));
+                }
                 let j = partners[slot] as usize;
                 let r = domain.minimum_image(xi - positions[j]);
                 let r2 = r.length_squared();

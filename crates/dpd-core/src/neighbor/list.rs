@@ -25,6 +25,8 @@ pub struct PairList {
     phase_blocks: Vec<u32>,
     /// Unique per build (0 = never built): lets per-slot state notice that the slots changed.
     stamp: u64,
+    /// Whether the non-empty rows hold more than [`PairList::LONG_ROW`] partners on average.
+    long_rows: bool,
     /// Reused buffers of the schedule builder (not part of the list's value).
     touched: Vec<[(u32, u32); 2]>,
     phases: Vec<Vec<u32>>,
@@ -89,6 +91,16 @@ impl PairList {
     #[inline(always)]
     pub fn row(&self, i: usize) -> Range<usize> {
         self.offsets[i] as usize..self.offsets[i + 1] as usize
+    }
+
+    /// Partners per non-empty row above which rows count as long: such rows (a grain's fluid
+    /// neighbours) reach over many cells, so their partners' data lies beyond the first cache
+    /// levels and the pair sweep prefetches it.
+    pub const LONG_ROW: usize = 64;
+
+    /// Whether the non-empty rows hold more than [`PairList::LONG_ROW`] partners on average.
+    pub fn has_long_rows(&self) -> bool {
+        self.long_rows
     }
 
     /// Particles per block of the parallel schedule.
@@ -160,6 +172,10 @@ impl PairList {
     /// Closes the list and builds the parallel schedule.
     pub(crate) fn finish(&mut self) {
         let n = self.particle_count();
+        // Long rows: fewer than len / LONG_ROW rows hold partners (the count stops there).
+        let needed = self.partners.len().div_ceil(Self::LONG_ROW);
+        let filled = self.offsets.windows(2).filter(|row| row[1] > row[0]).take(needed).count();
+        self.long_rows = filled < needed;
         let blocks = n.div_ceil(Self::BLOCK);
         // What each block touches, as two index intervals: partners below the block (periodic
         // wrap-around) and the block itself with everything above it. Empty interval = (MAX, 0).
@@ -215,5 +231,47 @@ impl PairList {
         }
         self.touched = touched;
         self.phases = phases;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PairList;
+
+    /// A list over `n` particles whose row `i` holds the partners `rows(i)`.
+    fn list_of(n: u32, rows: impl Fn(u32) -> Vec<u32>) -> PairList {
+        let mut list = PairList::default();
+        list.begin(n as usize);
+        for i in 0..n {
+            for j in rows(i) {
+                list.push(j);
+            }
+            list.end_row();
+        }
+        list.finish();
+        list
+    }
+
+    #[test]
+    fn long_rows_are_judged_over_the_rows_that_hold_partners() {
+        let wide = PairList::LONG_ROW as u32;
+        // One grain-like row of LONG_ROW + 1 partners among empty rows: long.
+        assert!(list_of(200, |i| if i == 0 { (1..=wide + 1).collect() } else { vec![] }).has_long_rows());
+        // Exactly LONG_ROW partners: not long.
+        assert!(!list_of(200, |i| if i == 0 { (1..=wide).collect() } else { vec![] }).has_long_rows());
+        // Fluid-like rows of a few partners each: not long, whatever the total.
+        assert!(!list_of(5000, |i| (i + 1..(i + 7).min(5000)).collect()).has_long_rows());
+        // The mean over the rows with partners decides: rows of L and L and 1 partners.
+        let mixed = |long: u32| {
+            list_of(300, move |i| match i {
+                0 => (1..=long).collect(),
+                100 => (101..=100 + long).collect(),
+                200 => vec![201],
+                _ => vec![],
+            })
+        };
+        assert!(mixed(wide + 40).has_long_rows()); // (2 L + 1) / 3 = 69.7 partners a row
+        assert!(!mixed(wide + 10).has_long_rows()); // 49.7
+        assert!(!PairList::default().has_long_rows());
     }
 }
