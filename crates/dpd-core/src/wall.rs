@@ -80,6 +80,8 @@ pub struct PlaneWalls<K: PairKernel> {
     max_initial_overlap: f64,
     /// The kernel's cutoff of each species against the walls (None: it does not touch them).
     cutoffs: Vec<Option<f64>>,
+    /// Reused: the storage indices of the particles whose species touch the walls.
+    touching: Vec<u32>,
 }
 
 impl<K: PairKernel> PlaneWalls<K> {
@@ -101,7 +103,15 @@ impl<K: PairKernel> PlaneWalls<K> {
         }
         let history = planes.iter().map(|_| IdHistory::default()).collect();
         let cutoffs = (0..kernel.species_count()).map(|s| kernel.cutoff(Species(s), wall_species)).collect();
-        Ok(Self { kernel, species: wall_species, planes, history, max_initial_overlap: INITIAL_OVERLAP, cutoffs })
+        Ok(Self {
+            kernel,
+            species: wall_species,
+            planes,
+            history,
+            max_initial_overlap: INITIAL_OVERLAP,
+            cutoffs,
+            touching: Vec::new(),
+        })
     }
 
     /// Sets the largest overlap with a wall a particle may start with, as a fraction of its
@@ -207,15 +217,23 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
     ) -> Result<()> {
         self.kernel.begin_step(ctx);
         let with_torque = !out.torque.is_empty();
-        // Species that do not touch the walls never get a history, so they are skipped whole.
+        // Species that do not touch the walls never get a history, so they are skipped whole:
+        // one pass finds the particles that may (grains among many fluid particles), and each
+        // wall visits only those.
         let cutoffs = &self.cutoffs;
+        let mut touching = std::mem::take(&mut self.touching);
+        touching.clear();
+        touching.extend(
+            (0..p.len()).filter(|&i| matches!(cutoffs.get(p.species[i].index()), Some(Some(_)))).map(|i| i as u32),
+        );
         for w in 0..self.planes.len() {
             let plane = self.planes[w];
             let wall = self.wall_site(w);
             let history = &mut self.history[w];
             history.begin(ctx.step, p.len());
             let buffers = &mut history.buffers;
-            for i in 0..p.len() {
+            for &i in &touching {
+                let i = i as usize;
                 let Some(Some(cutoff)) = cutoffs.get(p.species[i].index()).copied() else { continue };
                 let id = p.ids[i] as usize;
                 buffers.current[id] = K::History::default();
@@ -244,6 +262,7 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
                 out.virial += res.virial;
             }
         }
+        self.touching = touching;
         Ok(())
     }
 }
