@@ -159,26 +159,30 @@ impl<K: PairKernel> Sweep<'_, K> {
             // prefetched for.
             let long = !Self::STATEFUL && self.list.has_long_rows();
             match (self.uniform_cutoff_squared.is_some(), self.radius_rule.is_some(), long) {
-                (false, false, false) => self.block_with::<false, false, false>(block),
-                (false, true, false) => self.block_with::<false, true, false>(block),
-                (true, false, false) => self.block_with::<true, false, false>(block),
-                (true, true, false) => self.block_with::<true, true, false>(block),
-                (false, false, true) => self.block_with::<false, false, true>(block),
-                (false, true, true) => self.block_with::<false, true, true>(block),
-                (true, false, true) => self.block_with::<true, false, true>(block),
-                (true, true, true) => self.block_with::<true, true, true>(block),
+                (false, false, false) => self.block_with::<false, false, false>(self.kernel, block),
+                (false, true, false) => self.block_with::<false, true, false>(self.kernel, block),
+                (true, false, false) => self.block_with::<true, false, false>(self.kernel, block),
+                (true, true, false) => self.block_with::<true, true, false>(self.kernel, block),
+                (false, false, true) => self.block_with::<false, false, true>(self.kernel, block),
+                (false, true, true) => self.block_with::<false, true, true>(self.kernel, block),
+                (true, false, true) => self.block_with::<true, false, true>(self.kernel, block),
+                (true, true, true) => self.block_with::<true, true, true>(self.kernel, block),
             }
         }
     }
 
     /// [`Sweep::block`] with one cutoff for every pair (`UNIFORM`) or one per species pair, with a
     /// cutoff that shrinks with the radii (`RADIUS_RULE`) or not, and prefetching the partners'
-    /// data a few slots ahead (`PREFETCH`, for lists of long rows) or not.
+    /// data a few slots ahead (`PREFETCH`, for lists of long rows) or not. The kernel comes as a
+    /// parameter, not through `self`: as a reference argument it cannot change during the call,
+    /// so the compiler need not load its fields (the noise keys, the coefficient table) again
+    /// after each write through the scatter's raw pointers.
     ///
     /// # Safety
     /// As [`Sweep::block`].
     unsafe fn block_with<const UNIFORM: bool, const RADIUS_RULE: bool, const PREFETCH: bool>(
         &self,
+        kernel: &K,
         block: usize,
     ) -> [f64; 2] {
         const BLOCK: usize = PairList::BLOCK;
@@ -236,11 +240,11 @@ impl<K: PairKernel> Sweep<'_, K> {
                         pending.len += 1;
                         if pending.len == Pending::CAPACITY {
                             // SAFETY: forwarded from the caller.
-                            unsafe { self.interact_pending(p, committed, &origin, &mut pending, &mut sums) };
+                            unsafe { self.interact_pending(kernel, p, committed, &origin, &mut pending, &mut sums) };
                         }
                     } else {
                         // SAFETY: forwarded from the caller.
-                        unsafe { self.interact(p, committed, &origin, candidate, &mut sums) };
+                        unsafe { self.interact(kernel, p, committed, &origin, candidate, &mut sums) };
                     }
                 } else if Self::STATEFUL {
                     // SAFETY: the slot belongs to row i of this block.
@@ -249,7 +253,7 @@ impl<K: PairKernel> Sweep<'_, K> {
             }
             if Self::STATEFUL && pending.len > 0 {
                 // SAFETY: forwarded from the caller.
-                unsafe { self.interact_pending(p, committed, &origin, &mut pending, &mut sums) };
+                unsafe { self.interact_pending(kernel, p, committed, &origin, &mut pending, &mut sums) };
             }
             // SAFETY: row i belongs to this block.
             unsafe {
@@ -270,6 +274,7 @@ impl<K: PairKernel> Sweep<'_, K> {
     #[inline(never)]
     unsafe fn interact_pending(
         &self,
+        kernel: &K,
         p: &ParticleView<'_>,
         committed: &[K::History],
         origin: &RowOrigin,
@@ -278,7 +283,7 @@ impl<K: PairKernel> Sweep<'_, K> {
     ) {
         for &candidate in &pending.items[..pending.len] {
             // SAFETY: forwarded from the caller.
-            unsafe { self.interact(p, committed, origin, candidate, sums) }
+            unsafe { self.interact(kernel, p, committed, origin, candidate, sums) }
         }
         pending.len = 0;
     }
@@ -293,6 +298,7 @@ impl<K: PairKernel> Sweep<'_, K> {
     #[inline(always)]
     unsafe fn interact(
         &self,
+        kernel: &K,
         p: &ParticleView<'_>,
         committed: &[K::History],
         origin: &RowOrigin,
@@ -311,7 +317,7 @@ impl<K: PairKernel> Sweep<'_, K> {
             Some(&k) if Self::STATEFUL && k != NONE => committed[k as usize],
             _ => K::History::default(),
         };
-        let res = evaluate_oriented(self.kernel, &pair, &mut state);
+        let res = evaluate_oriented(kernel, &pair, &mut state);
         sums.energy += res.energy;
         sums.virial += res.virial;
         sums.force += res.force;
