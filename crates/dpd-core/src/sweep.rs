@@ -157,16 +157,27 @@ impl<K: PairKernel> Sweep<'_, K> {
         unsafe {
             // Contact laws (kernels with history) list short rows of nearby grains: they are never
             // prefetched for.
-            let long = !Self::STATEFUL && self.list.has_long_rows();
-            match (self.uniform_cutoff_squared.is_some(), self.radius_rule.is_some(), long) {
-                (false, false, false) => self.block_with::<false, false, false>(self.kernel, block),
-                (false, true, false) => self.block_with::<false, true, false>(self.kernel, block),
-                (true, false, false) => self.block_with::<true, false, false>(self.kernel, block),
-                (true, true, false) => self.block_with::<true, true, false>(self.kernel, block),
-                (false, false, true) => self.block_with::<false, false, true>(self.kernel, block),
-                (false, true, true) => self.block_with::<false, true, true>(self.kernel, block),
-                (true, false, true) => self.block_with::<true, false, true>(self.kernel, block),
-                (true, true, true) => self.block_with::<true, true, true>(self.kernel, block),
+            if !Self::STATEFUL && self.list.has_long_rows() {
+                self.block_by_cutoff::<true>(block)
+            } else {
+                self.block_by_cutoff::<false>(block)
+            }
+        }
+    }
+
+    /// [`Sweep::block`] with prefetching decided (`PREFETCH`), dispatching on the cutoff rules.
+    ///
+    /// # Safety
+    /// As [`Sweep::block`].
+    #[inline(always)]
+    unsafe fn block_by_cutoff<const PREFETCH: bool>(&self, block: usize) -> [f64; 2] {
+        // SAFETY: forwarded from the caller.
+        unsafe {
+            match (self.uniform_cutoff_squared.is_some(), self.radius_rule.is_some()) {
+                (false, false) => self.block_with::<false, false, PREFETCH>(self.kernel, block),
+                (false, true) => self.block_with::<false, true, PREFETCH>(self.kernel, block),
+                (true, false) => self.block_with::<true, false, PREFETCH>(self.kernel, block),
+                (true, true) => self.block_with::<true, true, PREFETCH>(self.kernel, block),
             }
         }
     }

@@ -80,8 +80,8 @@ pub struct PlaneWalls<K: PairKernel> {
     max_initial_overlap: f64,
     /// The kernel's cutoff of each species against the walls (None: it does not touch them).
     cutoffs: Vec<Option<f64>>,
-    /// Reused: the storage indices of the particles whose species touch the walls.
-    touching: Vec<u32>,
+    /// Reused: the storage index and wall cutoff of each particle whose species touches the walls.
+    touching: Vec<(u32, f64)>,
 }
 
 impl<K: PairKernel> PlaneWalls<K> {
@@ -221,20 +221,19 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
         // one pass finds the particles that may (grains among many fluid particles), and each
         // wall visits only those.
         let cutoffs = &self.cutoffs;
-        let mut touching = std::mem::take(&mut self.touching);
-        touching.clear();
-        touching.extend(
-            (0..p.len()).filter(|&i| matches!(cutoffs.get(p.species[i].index()), Some(Some(_)))).map(|i| i as u32),
+        self.touching.clear();
+        self.touching.extend(
+            (0..p.len()).filter_map(|i| cutoffs.get(p.species[i].index()).copied().flatten().map(|c| (i as u32, c))),
         );
+        let touching = &self.touching;
         for w in 0..self.planes.len() {
             let plane = self.planes[w];
             let wall = self.wall_site(w);
             let history = &mut self.history[w];
             history.begin(ctx.step, p.len());
             let buffers = &mut history.buffers;
-            for &i in &touching {
+            for &(i, cutoff) in touching {
                 let i = i as usize;
-                let Some(Some(cutoff)) = cutoffs.get(p.species[i].index()).copied() else { continue };
                 let id = p.ids[i] as usize;
                 buffers.current[id] = K::History::default();
                 let h = plane.distance(p.positions[i]);
@@ -262,7 +261,6 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
                 out.virial += res.virial;
             }
         }
-        self.touching = touching;
         Ok(())
     }
 }
