@@ -141,6 +141,10 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         "coupled_seconds_per_step": coupled_cost, "fluid_alone_seconds_per_step": alone_cost,
         "ratio": coupled_cost / alone_cost,
         "rebuilds": {"coupled": coupled_run.rebuilds, "fluid_alone": alone_run.rebuilds},
+        "state_hash": {
+            "coupled": format!("{:016x}", coupled.particles().state_hash()),
+            "fluid_alone": format!("{:016x}", alone.particles().state_hash()),
+        },
     });
     println!("{out}");
     Ok(())

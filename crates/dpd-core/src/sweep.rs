@@ -227,6 +227,8 @@ impl<K: PairKernel> Sweep<'_, K> {
             let (xi, ri) = (origin.position, origin.site.radius);
             (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
             let row_end = row.end;
+            // A direct row's separations are their own minimum images (see PairList::is_direct).
+            let direct = self.list.is_direct(i);
             for slot in row {
                 if PREFETCH && slot + PREFETCH_AHEAD < row_end {
                     let ahead = partners[slot + PREFETCH_AHEAD] as usize;
@@ -235,7 +237,8 @@ impl<K: PairKernel> Sweep<'_, K> {
                     prefetch(self.forces.address(ahead));
                 }
                 let j = partners[slot] as usize;
-                let r = domain.minimum_image(xi - positions[j]);
+                let d = xi - positions[j];
+                let r = if direct { d } else { domain.minimum_image(d) };
                 let r2 = r.length_squared();
                 let mut c2 = if UNIFORM { uniform } else { row_cut[species[j].index()] };
                 if RADIUS_RULE {

@@ -100,6 +100,80 @@ proptest! {
     }
 }
 
+/// Checks that every pair of a direct row of `list` within `cutoff` (by the minimum image) is
+/// its own minimum image, bitwise; returns how many rows are direct.
+fn check_direct_rows(list: &PairList, p: &Particles, domain: &Domain, cutoff: f64) -> Result<usize, TestCaseError> {
+    let x = p.positions();
+    let mut direct = 0;
+    for i in 0..list.particle_count() {
+        if !list.is_direct(i) {
+            continue;
+        }
+        direct += 1;
+        for &j in &list.partners()[list.row(i)] {
+            let d = x[i] - x[j as usize];
+            let image = domain.minimum_image(d);
+            if image.length() < cutoff {
+                prop_assert_eq!(d, image, "row {} partner {}: a direct row needs an image", i, j);
+            }
+        }
+    }
+    Ok(direct)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The rows a Verlet list marks direct need no minimum image while the list stands (the
+    /// particles moving within the skin), with or without re-sorting, closed or periodic z, for
+    /// species groups and cross-group channels; in boxes five cells wide many rows are direct.
+    #[test]
+    fn direct_rows_need_no_minimum_image(ex in 3.0..9.0f64, ey in 3.0..9.0f64, ez in 3.0..9.0f64,
+                                         skin in 0.0..0.5f64, closed_z in any::<bool>(), sort in any::<bool>(),
+                                         groups in groups(), seed in any::<u64>()) {
+        let domain = domain_of(Vec3::new(ex, ey, ez), closed_z);
+        let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
+        let spec = ChannelSpec { groups, cutoff: 0.8 };
+        let mut verlet = VerletList::new(skin).unwrap();
+        if !sort {
+            verlet = verlet.without_sorting();
+        }
+        let id = verlet.add_channel(spec, &domain).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 7);
+        for _ in 0..6 {
+            verlet.update(&mut p, &domain).unwrap();
+            let list = verlet.pairs(id);
+            let direct = check_direct_rows(list, &p, &domain, spec.cutoff)?;
+            let wide = (0..3).all(|k| !domain.is_periodic(k) || domain.lengths()[k] >= 5.0 * (spec.cutoff + skin));
+            if wide && groups == Groups::Within(SpeciesSet::ALL) {
+                prop_assert!(direct * 8 > list.particle_count(), "{} direct rows of {}", direct, list.particle_count());
+            }
+            let (lo, hi) = (domain.lo().z, domain.lo().z + domain.lengths().z);
+            for x in p.positions_mut() {
+                *x += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.3;
+                if closed_z {
+                    x.z = x.z.clamp(lo, hi - 1e-9);
+                }
+            }
+        }
+    }
+
+    /// A cell list built from positions outside the periodic box (half the particles one box
+    /// length off along x) marks no row direct whose partners' separations need an image.
+    #[test]
+    fn rows_over_unwrapped_positions_are_not_direct(edge in 4.0..8.0f64, groups in groups(), seed in any::<u64>()) {
+        let domain = Domain::periodic_cube(edge).unwrap();
+        let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
+        for x in p.positions_mut().iter_mut().step_by(2) {
+            x.x += edge;
+        }
+        let spec = ChannelSpec { groups, cutoff: 1.0 };
+        let mut list = PairList::default();
+        CellList::new().build(p.positions(), p.species(), &domain, &spec, spec.cutoff, &mut list);
+        check_direct_rows(&list, &p, &domain, spec.cutoff)?;
+    }
+}
+
 #[test]
 fn verlet_skips_rebuild_for_small_moves_and_rebuilds_for_large_ones() {
     let domain = Domain::periodic_cube(6.0).unwrap();
@@ -137,8 +211,15 @@ fn the_list_is_the_same_for_any_thread_count() {
     };
     let one = build(1);
     assert!(one.len() > 10_000 && one.phase_count() > 1);
-    assert_eq!(one, build(2));
-    assert_eq!(one, build(3));
+    let direct = |list: &PairList| (0..list.particle_count()).map(|i| list.is_direct(i)).collect::<Vec<_>>();
+    // Nine cells a side: 54 % of the cells have a half stencil inside the box (a tenth of the
+    // particles lie on each of three faces).
+    assert!(direct(&one).iter().filter(|&&d| d).count() > 2000);
+    for threads in [2, 3] {
+        let other = build(threads);
+        assert_eq!(one, other);
+        assert_eq!(direct(&one), direct(&other), "direct rows on {threads} threads");
+    }
 }
 
 #[test]

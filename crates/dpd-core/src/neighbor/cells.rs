@@ -68,6 +68,8 @@ struct Search<'a> {
     aliased: bool,
     ordered: bool,
     radius_squared: f64,
+    /// Every binned particle's position lies inside the box (its binned copy is itself).
+    members_inside: bool,
 }
 
 /// The partners of a piece of consecutive rows, with reusable buffers.
@@ -78,6 +80,8 @@ struct Rows {
     len: usize,
     /// Partner count after each row of the piece.
     ends: Vec<u32>,
+    /// The rows' direct flags ([`PairList::is_direct`]), 64 to a word.
+    direct: Vec<u64>,
     strips: Vec<Strip>,
     /// The strips of the cell being scanned, as slot ranges.
     spans: Vec<Span>,
@@ -197,7 +201,13 @@ impl CellList {
         let scratch: usize = self
             .scratch
             .iter()
-            .map(|r| vec_bytes(&r.partners) + vec_bytes(&r.ends) + vec_bytes(&r.strips) + vec_bytes(&r.spans))
+            .map(|r| {
+                vec_bytes(&r.partners)
+                    + vec_bytes(&r.ends)
+                    + vec_bytes(&r.direct)
+                    + vec_bytes(&r.strips)
+                    + vec_bytes(&r.spans)
+            })
             .sum();
         vec_bytes(&self.cell_start)
             + vec_bytes(&self.members)
@@ -270,12 +280,15 @@ impl CellList {
                     .all(|(piece, members)| (piece * PIECE..).zip(members).all(|(k, &i)| k == i as usize)))
             && positions.par_chunks(PIECE).all(|xs| xs.iter().all(|&x| domain.wrap(x) == x));
         self.member_positions.clear();
+        let mut members_inside = true;
         if !self.in_order {
             let members = &self.members;
             members
                 .par_iter()
                 .map(|&i| domain.wrap(positions[i as usize]))
                 .collect_into_vec(&mut self.member_positions);
+            members_inside = (self.member_positions.par_iter().zip(members).with_min_len(PIECE))
+                .all(|(wrapped, &i)| *wrapped == positions[i as usize]);
         }
         let within = matches!(spec.groups, Groups::Within(_));
         let half = within && !aliased;
@@ -290,6 +303,7 @@ impl CellList {
             // Without the half stencil, a within-group pair is seen from both sides: keep j > i.
             ordered: within && !half,
             radius_squared: radius * radius,
+            members_inside,
         };
         // Rows are independent, so the list does not depend on how they are split: one piece on
         // one thread (straight into the output), several pieces in parallel otherwise.
@@ -297,7 +311,8 @@ impl CellList {
         let pieces = if threads > 1 { (4 * threads).min(n.div_ceil(1024)).max(1) } else { 1 };
         let mut scratch = std::mem::take(&mut self.scratch);
         scratch.resize_with(pieces, Rows::default);
-        let rows_per_piece = n.div_ceil(pieces);
+        // Pieces of whole words of direct flags.
+        let rows_per_piece = n.div_ceil(pieces).next_multiple_of(64);
         let this = &*self;
         if pieces == 1 {
             let rows = &mut scratch[0];
@@ -307,10 +322,11 @@ impl CellList {
             for &end in &rows.ends {
                 out.end_row_at(end as usize);
             }
+            out.extend_direct(&rows.direct);
             out.restore_partners(std::mem::take(&mut rows.partners), rows.len);
         } else {
             scratch.par_iter_mut().enumerate().for_each(|(k, rows)| {
-                this.build_rows(&search, k * rows_per_piece..((k + 1) * rows_per_piece).min(n), rows);
+                this.build_rows(&search, (k * rows_per_piece).min(n)..((k + 1) * rows_per_piece).min(n), rows);
             });
             out.begin(n);
             let mut partners = out.take_partners();
@@ -320,6 +336,7 @@ impl CellList {
                 for &end in &rows.ends {
                     out.end_row_at((base + end) as usize);
                 }
+                out.extend_direct(&rows.direct);
                 partners.extend_from_slice(&rows.partners[..rows.len]);
             }
             let len = partners.len();
@@ -353,14 +370,19 @@ impl CellList {
         rows: std::ops::Range<usize>,
         out: &mut Rows,
     ) {
-        let Search { spec, species, positions, domain, reach, half, radius_squared, .. } = *search;
+        let Search { spec, species, positions, domain, reach, half, radius_squared, members_inside, .. } = *search;
         let binned_positions: &[Vec3] = if IN_ORDER { positions } else { &self.member_positions };
-        let Rows { partners, len: _, ends, strips, spans } = out;
+        let Rows { partners, len: _, ends, direct: direct_words, strips, spans } = out;
         ends.clear();
+        direct_words.clear();
+        let mut word = 0u64;
         let mut len = 0;
         let mut cached_cell = usize::MAX;
         // Candidates of all spans of the cached cell: an upper bound on a row's partners.
         let mut candidates_per_row = 0;
+        // Whether the cached cell's spans all lie in the primary image (rows found through them
+        // are direct when the positions scanned are the particles' own).
+        let mut spans_direct = false;
         // In place, row i is slot i: its cell (and the cell's coordinates) are found by walking
         // the cell starts forward.
         let mut walked_cell = if IN_ORDER {
@@ -383,6 +405,8 @@ impl CellList {
                     (xi, self.cell_index(ci), ci)
                 };
                 if cell != cached_cell {
+                    // Interior spans lie in the primary image.
+                    spans_direct = !ALIASED;
                     if ALIASED || reach != 1 || !self.interior_spans(cell, ci, half, spans) {
                         if ALIASED {
                             self.stencil_strips(domain, ci, reach, half, true, strips);
@@ -396,10 +420,12 @@ impl CellList {
                             shift: strip.shift,
                             after_self: strip.after_self,
                         }));
+                        spans_direct &= strips.iter().all(|strip| strip.shift == Vec3::ZERO);
                     }
                     candidates_per_row = spans.iter().map(|span| span.last - span.first).sum();
                     cached_cell = cell;
                 }
+                let direct = spans_direct && (IN_ORDER || (members_inside && xi == positions[i]));
                 let needed = len + candidates_per_row;
                 if partners.len() < needed {
                     // Grow by a quarter, not double: the array is the largest of the list (4
@@ -433,8 +459,16 @@ impl CellList {
                         )
                     };
                 }
+                word |= (direct as u64) << (ends.len() % 64);
             }
             ends.push(len as u32);
+            if ends.len() % 64 == 0 {
+                direct_words.push(word);
+                word = 0;
+            }
+        }
+        if ends.len() % 64 != 0 {
+            direct_words.push(word);
         }
         out.len = len;
     }

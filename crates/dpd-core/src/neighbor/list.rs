@@ -27,6 +27,8 @@ pub struct PairList {
     stamp: u64,
     /// Whether the non-empty rows hold more than [`PairList::LONG_ROW`] partners on average.
     long_rows: bool,
+    /// Bit i of word i / 64: row i is direct ([`PairList::is_direct`]).
+    direct: Vec<u64>,
     /// Reused buffers of the schedule builder (not part of the list's value).
     touched: Vec<[(u32, u32); 2]>,
     phases: Vec<Vec<u32>>,
@@ -51,6 +53,7 @@ impl PairList {
             + vec_bytes(&self.partners)
             + vec_bytes(&self.phase_offsets)
             + vec_bytes(&self.phase_blocks)
+            + vec_bytes(&self.direct)
             + vec_bytes(&self.touched)
             + vec_bytes(&self.phases)
             + self.phases.iter().map(vec_bytes).sum::<usize>()
@@ -103,6 +106,16 @@ impl PairList {
         self.long_rows
     }
 
+    /// Whether row `i` is direct: the builder found all its partners without a periodic image
+    /// (their cells around i's do not wrap across a periodic face, and the positions lay inside
+    /// the box), so until the next build x_i − x_j is its own minimum image for every partner
+    /// that can be within the cutoff, and the pair sweep skips the minimum-image rounding
+    /// (bitwise the same separation). False for rows of builders that do not tell.
+    #[inline(always)]
+    pub fn is_direct(&self, i: usize) -> bool {
+        self.direct.get(i / 64).is_some_and(|word| word >> (i % 64) & 1 == 1)
+    }
+
     /// Particles per block of the parallel schedule.
     pub const BLOCK: usize = 512;
 
@@ -135,6 +148,8 @@ impl PairList {
         self.offsets.reserve(n + 1);
         self.offsets.push(0);
         self.partners.clear();
+        self.direct.clear();
+        self.direct.reserve(n.div_ceil(64));
         self.stamp = NEXT_STAMP.fetch_add(1, Ordering::Relaxed);
     }
 
@@ -155,6 +170,12 @@ impl PairList {
     #[inline(always)]
     pub(crate) fn end_row_at(&mut self, len: usize) {
         self.offsets.push(len as u32);
+    }
+
+    /// Appends the direct flags of the next rows ([`PairList::is_direct`]), bit k of word w for
+    /// row 64 w + k of them (bulk builders; the rows flagged before must fill whole words).
+    pub(crate) fn extend_direct(&mut self, words: &[u64]) {
+        self.direct.extend_from_slice(words);
     }
 
     /// Hands back the partner array holding `len` partners.
