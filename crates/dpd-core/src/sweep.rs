@@ -97,39 +97,98 @@ fn prefetch<T>(address: *const T) {
 }
 
 /// Particle i of the row being scanned.
+#[derive(Clone, Copy)]
 struct RowOrigin {
     index: usize,
-    position: Vec3,
     velocity: Vec3,
     site: Site,
 }
 
-/// A listed partner j within the cutoff: its index, its list slot, and the minimum-image
-/// separation r = x_i − x_j with |r|².
+impl RowOrigin {
+    const EMPTY: Self = Self {
+        index: 0,
+        velocity: Vec3::ZERO,
+        site: Site {
+            index: 0,
+            id: 0,
+            species: crate::Species(0),
+            mass: 0.0,
+            radius: 0.0,
+            angular_velocity: Vec3::ZERO,
+        },
+    };
+
+    /// Particle `i` of the view, its angular velocity read if `spin`.
+    #[inline(always)]
+    fn of(p: &ParticleView<'_>, i: usize, spin: bool) -> Self {
+        Self { index: i, velocity: p.velocities[i], site: Site::with_spin(p, i, spin) }
+    }
+}
+
+/// A listed partner j within the cutoff: its index, its list slot, the minimum-image
+/// separation r = x_i − x_j with |r|², and (kernels with history) the position of its row in
+/// [`Pending::origins`].
 #[derive(Clone, Copy)]
 struct Candidate {
     j: usize,
     slot: usize,
     r: Vec3,
     r2: f64,
+    origin: usize,
 }
 
-/// The interacting candidates of a row not yet evaluated (kernels with history): the scan
-/// collects them and evaluates them after the row, or when full, so its own loop makes no call
-/// and keeps its values in registers. The order of evaluation stays the order of the slots.
+/// The interacting candidates not yet evaluated (kernels with history), over consecutive rows:
+/// the scan collects them and evaluates them when full or at the end of the block, so its own
+/// loop makes no call and keeps its values in registers, and the call's setup is shared by
+/// several rows (a granular bed has about one contact a row). The order of evaluation stays the
+/// order of the rows and slots, and a row's reaction is added to its particle before any later
+/// row's pair is evaluated, so every accumulator receives its terms in the same order as when
+/// each pair is evaluated during the scan.
 struct Pending {
     items: [Candidate; Pending::CAPACITY],
     len: usize,
+    /// The rows (particle i) of the pending candidates, in order (the first may be a row carried
+    /// over with none of its pairs pending: one more than the candidates).
+    origins: [usize; Pending::CAPACITY + 1],
+    rows: usize,
+    /// Whether the scan of the last row in `origins` goes on (its sums then carry over).
+    last_open: bool,
+    /// The reaction and torque on the first row's particle from its pairs evaluated before.
+    carried: (Vec3, Vec3),
 }
 
 impl Pending {
     const CAPACITY: usize = 32;
+
+    /// Appends `candidate` of row `i`, registering the row first if it is new.
+    #[inline(always)]
+    fn push(&mut self, mut candidate: Candidate, i: usize) {
+        if self.rows == 0 || self.origins[self.rows - 1] != i {
+            self.origins[self.rows] = i;
+            self.rows += 1;
+            self.last_open = true;
+        }
+        candidate.origin = self.rows - 1;
+        self.items[self.len] = candidate;
+        self.len += 1;
+    }
+
+    fn is_full(&self) -> bool {
+        self.len == Self::CAPACITY
+    }
 }
 
 impl Default for Pending {
     fn default() -> Self {
-        let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0 };
-        Self { items: [none; Self::CAPACITY], len: 0 }
+        let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0, origin: 0 };
+        Self {
+            items: [none; Self::CAPACITY],
+            len: 0,
+            origins: [0; Self::CAPACITY + 1],
+            rows: 0,
+            last_open: false,
+            carried: (Vec3::ZERO, Vec3::ZERO),
+        }
     }
 }
 
@@ -217,14 +276,10 @@ impl<K: PairKernel> Sweep<'_, K> {
             if row.is_empty() {
                 continue;
             }
-            let origin = RowOrigin {
-                index: i,
-                position: positions[i],
-                velocity: p.velocities[i],
-                site: Site::with_spin(p, i, !K::CENTRAL),
-            };
+            // Kernels with history register a row's particle with its first pending pair.
+            let origin = if Self::STATEFUL { RowOrigin::EMPTY } else { RowOrigin::of(p, i, !K::CENTRAL) };
             let row_cut = &self.cutoff_squared[species[i].index() * ns..][..ns];
-            let (xi, ri) = (origin.position, origin.site.radius);
+            let (xi, ri) = (positions[i], radii[i]);
             (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
             let row_end = row.end;
             // A direct row's separations are their own minimum images (see PairList::is_direct).
@@ -248,13 +303,12 @@ impl<K: PairKernel> Sweep<'_, K> {
                     }
                 }
                 if r2 < c2 {
-                    let candidate = Candidate { j, slot, r, r2 };
+                    let candidate = Candidate { j, slot, r, r2, origin: 0 };
                     if Self::STATEFUL {
-                        pending.items[pending.len] = candidate;
-                        pending.len += 1;
-                        if pending.len == Pending::CAPACITY {
+                        pending.push(candidate, i);
+                        if pending.is_full() {
                             // SAFETY: forwarded from the caller.
-                            unsafe { self.interact_pending(kernel, p, committed, &origin, &mut pending, &mut sums) };
+                            unsafe { self.interact_pending(kernel, p, committed, &mut pending, &mut sums) };
                         }
                     } else {
                         // SAFETY: forwarded from the caller.
@@ -265,23 +319,41 @@ impl<K: PairKernel> Sweep<'_, K> {
                     unsafe { current_index.update(slot, |index| *index = NONE) };
                 }
             }
-            if Self::STATEFUL && pending.len > 0 {
-                // SAFETY: forwarded from the caller.
-                unsafe { self.interact_pending(kernel, p, committed, &origin, &mut pending, &mut sums) };
+            if Self::STATEFUL {
+                // Row i is complete: its reaction is added when its pairs are evaluated. A row
+                // without pairs adds nothing (adding +0 changes no accumulator: they start at +0
+                // and a sum of terms from +0 is never −0).
+                pending.last_open = false;
+            } else {
+                // SAFETY: row i belongs to this block.
+                unsafe { self.add_reaction(i, sums.force, sums.torque) };
             }
-            // SAFETY: row i belongs to this block.
-            unsafe {
-                self.forces.update(i, |f| *f += sums.force);
-                if self.with_torque {
-                    self.torques.update(i, |t| *t += sums.torque);
-                }
-            }
+        }
+        if Self::STATEFUL && pending.rows > 0 {
+            // SAFETY: forwarded from the caller.
+            unsafe { self.interact_pending(kernel, p, committed, &mut pending, &mut sums) };
         }
         [sums.energy, sums.virial]
     }
 
+    /// Adds the reaction `force` and `torque` of its row's pairs to particle `i`.
+    ///
+    /// # Safety
+    /// Row i belongs to a block of the caller (see [`Sweep::block`]).
+    #[inline(always)]
+    unsafe fn add_reaction(&self, i: usize, force: Vec3, torque: Vec3) {
+        // SAFETY: forwarded from the caller.
+        unsafe {
+            self.forces.update(i, |f| *f += force);
+            if self.with_torque {
+                self.torques.update(i, |t| *t += torque);
+            }
+        }
+    }
+
     /// [`Sweep::interact`] for each pending candidate in turn, out of line (kernels with
-    /// history); empties `pending`.
+    /// history), adding each completed row's reaction to its particle; empties `pending` but for
+    /// a row still being scanned, whose sums carry over. `sums` collects the energy and virial.
     ///
     /// # Safety
     /// As [`Sweep::interact`], for every pending candidate.
@@ -291,14 +363,36 @@ impl<K: PairKernel> Sweep<'_, K> {
         kernel: &K,
         p: &ParticleView<'_>,
         committed: &[K::History],
-        origin: &RowOrigin,
         pending: &mut Pending,
         sums: &mut Sums,
     ) {
-        for &candidate in &pending.items[..pending.len] {
+        // Rows without a pending pair (but a carried first one) have their reaction added as
+        // the walk passes them.
+        let (mut row, mut reaction) = (0, pending.carried);
+        let mut origin = RowOrigin::of(p, pending.origins[0], !K::CENTRAL);
+        for k in 0..pending.len {
+            let candidate = pending.items[k];
+            while candidate.origin != row {
+                // SAFETY: the row belongs to the caller's block.
+                unsafe { self.add_reaction(origin.index, reaction.0, reaction.1) };
+                (row, reaction) = (row + 1, (Vec3::ZERO, Vec3::ZERO));
+                origin = RowOrigin::of(p, pending.origins[row], !K::CENTRAL);
+            }
+            (sums.force, sums.torque) = reaction;
             // SAFETY: forwarded from the caller.
-            unsafe { self.interact(kernel, p, committed, origin, candidate, sums) }
+            unsafe { self.interact(kernel, p, committed, &origin, candidate, sums) };
+            reaction = (sums.force, sums.torque);
         }
+        // The last row: carried over if its scan goes on.
+        if pending.last_open {
+            pending.origins[0] = origin.index;
+            pending.carried = reaction;
+        } else {
+            // SAFETY: the row belongs to the caller's block.
+            unsafe { self.add_reaction(origin.index, reaction.0, reaction.1) };
+            pending.carried = (Vec3::ZERO, Vec3::ZERO);
+        }
+        pending.rows = usize::from(pending.last_open);
         pending.len = 0;
     }
 
@@ -319,7 +413,7 @@ impl<K: PairKernel> Sweep<'_, K> {
         candidate: Candidate,
         sums: &mut Sums,
     ) {
-        let Candidate { j, slot, r, r2 } = candidate;
+        let Candidate { j, slot, r, r2, .. } = candidate;
         let pair = Pair {
             r,
             dist: r2.sqrt(),

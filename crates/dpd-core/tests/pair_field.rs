@@ -1,5 +1,6 @@
-//! The generic pair adapter: Verlet and brute-force neighbours give the same forces, forces sum
-//! to zero, composed fields add up, species-pair tables and cross-group channels are honoured.
+//! The generic pair adapter: Verlet and brute-force neighbours give the same forces (and, for a
+//! law with history and torques, the same contacts and torques), forces sum to zero, composed
+//! fields add up, species-pair tables and cross-group channels are honoured.
 
 use dpd_core::dpd::{DpdKernel, DpdPair};
 use dpd_core::{
@@ -147,4 +148,96 @@ fn mismatched_lists_and_accumulators_are_refused() {
     let mut more = particles.clone();
     more.push(ParticleInit::new(Species(0), Vec3::splat(1.0))).unwrap();
     assert_eq!(field_error(&more, &mut vec![Vec3::ZERO; n + 1], &mut field), Some("particle count of the pair list"));
+}
+
+/// A law with history and torques for the adapter's bookkeeping: the pair remembers how many
+/// steps it has been within range, and that count scales its force.
+struct Aging {
+    range: f64,
+}
+
+impl dpd_core::PairKernel for Aging {
+    type History = f64;
+    fn species_count(&self) -> u16 {
+        1
+    }
+    fn cutoff(&self, _: Species, _: Species) -> Option<f64> {
+        Some(self.range)
+    }
+    fn evaluate(&self, pair: &dpd_core::Pair, steps: &mut f64) -> dpd_core::PairResult {
+        if pair.dist >= self.range {
+            *steps = 0.0;
+            return dpd_core::PairResult::default();
+        }
+        *steps += 1.0;
+        let force = (1.0 + 0.1 * *steps) * (self.range - pair.dist) * pair.r / pair.dist
+            + 0.01 * pair.i.angular_velocity.cross(pair.r);
+        let lever = -0.5 * pair.r;
+        dpd_core::PairResult {
+            force,
+            torque_i: lever.cross(force),
+            torque_j: lever.cross(-force),
+            energy: *steps,
+            virial: pair.r.dot(force),
+        }
+    }
+}
+
+/// Forces and torques by stable id, the contacts each step read, and the longest row, of
+/// `steps` steps of the aging law on rotating particles through `neighbor`, the particles
+/// moving between steps.
+fn aging_run(particles: &Particles, domain: &Domain, mut neighbor: impl Neighbor, steps: u64) -> AgingSteps {
+    let mut field = PairField::new(Aging { range: 2.0 }).unwrap();
+    let ids: Vec<ChannelId> = field.channels().into_iter().map(|s| neighbor.add_channel(s, domain).unwrap()).collect();
+    let mut p = particles.clone();
+    let mut out = Vec::new();
+    for step in 0..steps {
+        for k in 0..p.len() {
+            let id = p.ids()[k] as f64;
+            p.positions_mut()[k] += 0.04 * Vec3::new((id + step as f64).sin(), (2.0 * id).cos(), (0.5 * id).sin());
+        }
+        neighbor.update(&mut p, domain).unwrap();
+        let longest = (0..p.len()).map(|i| neighbor.pairs(ids[0]).row(i).len()).max().unwrap_or(0);
+        let (mut force, mut torque) = (vec![Vec3::ZERO; p.len()], vec![Vec3::ZERO; p.len()]);
+        let mut acc = Accumulators { force: &mut force, torque: &mut torque, energy: 0.0, virial: 0.0 };
+        let ctx = StepContext::new(step, 0.01, 5, domain);
+        field.accumulate(&ctx, &p.view(), Channels::new(&neighbor, &ids), &mut acc).unwrap();
+        let by_id = |v: &[Vec3]| (0..p.len() as u32).map(|id| v[p.index_of(id).unwrap()]).collect::<Vec<_>>();
+        // The contacts this step read: committed by the step before, of pairs now in range (a
+        // list holds on to contacts only while it lists their pair).
+        let x = |id: u32| p.positions()[p.index_of(id).unwrap()];
+        let mut read = field.history().1;
+        read.retain(|e| domain.minimum_image(x(e.low) - x(e.high)).length() < 2.0);
+        out.push((by_id(&force), by_id(&torque), read, longest));
+    }
+    out
+}
+
+type AgingSteps = Vec<(Vec<Vec3>, Vec<Vec3>, Vec<dpd_core::HistoryEntry<f64>>, usize)>;
+
+#[test]
+fn a_law_with_history_and_torques_gets_the_same_contacts_and_forces_through_any_list() {
+    // Rows far longer than the sweep's batch of pending pairs (32), so a row's pairs are
+    // evaluated in several batches and batches span rows.
+    let domain = Domain::periodic_cube(7.0).unwrap();
+    let fluid = init::random_fluid(&domain, 3.0, 1.0, 23).unwrap();
+    let mut p = Particles::new(1).unwrap();
+    for (k, &x) in fluid.positions().iter().enumerate() {
+        let spin = Vec3::new((k as f64).sin(), (k as f64).cos(), 0.3);
+        p.push(ParticleInit::new(Species(0), x).inertia(1.0).angular_velocity(spin)).unwrap();
+    }
+    let verlet = aging_run(&p, &domain, VerletList::new(0.5).unwrap(), 5);
+    let brute = aging_run(&p, &domain, BruteForce::new(), 5);
+    assert!(verlet[0].3 > 3 * 32, "longest Verlet row {}", verlet[0].3);
+    for (step, (v, b)) in verlet.iter().zip(&brute).enumerate() {
+        assert!(v.2 == b.2, "step {step}: the contacts read differ ({} against {})", v.2.len(), b.2.len());
+        // None before the first step; then most pairs in range, some in contact since the start.
+        if step > 0 {
+            assert!(v.2.len() > 20 * p.len() && v.2.iter().any(|e| e.state == step as f64), "step {step}");
+        }
+        let scale = b.0.iter().map(|f| f.length()).fold(0.0, f64::max);
+        for (a, c) in v.0.iter().zip(&b.0).chain(v.1.iter().zip(&b.1)) {
+            assert!((*a - *c).length() <= 1e-11 * scale, "step {step}: {a} vs {c}");
+        }
+    }
 }
