@@ -105,19 +105,6 @@ struct RowOrigin {
 }
 
 impl RowOrigin {
-    const EMPTY: Self = Self {
-        index: 0,
-        velocity: Vec3::ZERO,
-        site: Site {
-            index: 0,
-            id: 0,
-            species: crate::Species(0),
-            mass: 0.0,
-            radius: 0.0,
-            angular_velocity: Vec3::ZERO,
-        },
-    };
-
     /// Particle `i` of the view, its angular velocity read if `spin`.
     #[inline(always)]
     fn of(p: &ParticleView<'_>, i: usize, spin: bool) -> Self {
@@ -276,8 +263,8 @@ impl<K: PairKernel> Sweep<'_, K> {
             if row.is_empty() {
                 continue;
             }
-            // Kernels with history register a row's particle with its first pending pair.
-            let origin = if Self::STATEFUL { RowOrigin::EMPTY } else { RowOrigin::of(p, i, !K::CENTRAL) };
+            // Kernels with history register a row's particle with its first pending pair instead.
+            let origin = (!Self::STATEFUL).then(|| RowOrigin::of(p, i, !K::CENTRAL));
             let row_cut = &self.cutoff_squared[species[i].index() * ns..][..ns];
             let (xi, ri) = (positions[i], radii[i]);
             (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
@@ -304,15 +291,15 @@ impl<K: PairKernel> Sweep<'_, K> {
                 }
                 if r2 < c2 {
                     let candidate = Candidate { j, slot, r, r2, origin: 0 };
-                    if Self::STATEFUL {
+                    if let Some(origin) = &origin {
+                        // SAFETY: forwarded from the caller.
+                        unsafe { self.interact(kernel, p, committed, origin, candidate, &mut sums) };
+                    } else {
                         pending.push(candidate, i);
                         if pending.is_full() {
                             // SAFETY: forwarded from the caller.
                             unsafe { self.interact_pending(kernel, p, committed, &mut pending, &mut sums) };
                         }
-                    } else {
-                        // SAFETY: forwarded from the caller.
-                        unsafe { self.interact(kernel, p, committed, &origin, candidate, &mut sums) };
                     }
                 } else if Self::STATEFUL {
                     // SAFETY: the slot belongs to row i of this block.
