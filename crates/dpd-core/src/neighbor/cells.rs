@@ -51,7 +51,7 @@ pub struct CellList {
     /// The cell size of the last binning.
     binned_cell: f64,
     /// The particles were re-sorted into the order of the last binning, which holds them all
-    /// ([`CellList::sorted_into_order`]): a build on the same grid keeping every particle need
+    /// ([`CellList::take_order_for_sorting`]): a build on the same grid keeping every particle need
     /// not bin again.
     presorted: bool,
 }
@@ -85,6 +85,32 @@ struct Rows {
     strips: Vec<Strip>,
     /// The strips of the cell being scanned, as slot ranges.
     spans: Vec<Span>,
+}
+
+/// Copies the partners and row ends of consecutive list-build pieces into `partners` and
+/// `ends` (exactly their total lengths), each end shifted by `base` plus the partners of the
+/// pieces before its own; halves of the pieces are joined in parallel.
+fn join_pieces(pieces: &[Rows], partners: &mut [u32], ends: &mut [u32], base: u32) {
+    match pieces {
+        [] => {}
+        [rows] => {
+            partners.copy_from_slice(&rows.partners[..rows.len]);
+            for (joined, &end) in ends.iter_mut().zip(&rows.ends) {
+                *joined = base + end;
+            }
+        }
+        _ => {
+            let (left, right) = pieces.split_at(pieces.len() / 2);
+            let left_partners: usize = left.iter().map(|rows| rows.len).sum();
+            let left_rows: usize = left.iter().map(|rows| rows.ends.len()).sum();
+            let (partners_left, partners_right) = partners.split_at_mut(left_partners);
+            let (ends_left, ends_right) = ends.split_at_mut(left_rows);
+            rayon::join(
+                || join_pieces(left, partners_left, ends_left, base),
+                || join_pieces(right, partners_right, ends_right, base + left_partners as u32),
+            );
+        }
+    }
 }
 
 /// The particles of one strip, tested against one row particle.
@@ -223,11 +249,14 @@ impl CellList {
         &self.members
     }
 
-    /// Records that the particles were permuted into [`CellList::order`] (every particle having
-    /// been binned): particle k is now member k, so the grid stays valid for the new storage
-    /// order and the next [`CellList::build`] on it that keeps every particle skips binning.
-    pub(crate) fn sorted_into_order(&mut self) {
-        let n = self.members.len() as u32;
+    /// Moves [`CellList::order`] into `order` (whose old contents are dropped) and records that
+    /// the particles are being permuted into it, every particle having been binned: particle k
+    /// becomes member k, so the grid stays valid for the new storage order and the next
+    /// [`CellList::build`] on it that keeps every particle skips binning. The caller permutes
+    /// the particles by `order` before that build.
+    pub(crate) fn take_order_for_sorting(&mut self, order: &mut Vec<u32>) {
+        std::mem::swap(&mut self.members, order);
+        let n = order.len() as u32;
         self.members.clear();
         self.members.extend(0..n);
         self.slot_of.clear();
@@ -319,27 +348,23 @@ impl CellList {
             rows.partners = out.take_partners();
             this.build_rows(&search, 0..n, rows);
             out.begin(n);
-            for &end in &rows.ends {
-                out.end_row_at(end as usize);
-            }
+            out.end_rows_with(n, |ends| ends.copy_from_slice(&rows.ends));
             out.extend_direct(&rows.direct);
             out.restore_partners(std::mem::take(&mut rows.partners), rows.len);
         } else {
             scratch.par_iter_mut().enumerate().for_each(|(k, rows)| {
                 this.build_rows(&search, (k * rows_per_piece).min(n)..((k + 1) * rows_per_piece).min(n), rows);
             });
+            // The pieces are joined in parallel: each copies its partners and row ends (shifted
+            // by the partners of the pieces before it) into its own part of the list.
             out.begin(n);
             let mut partners = out.take_partners();
-            partners.clear();
+            let len = scratch.iter().map(|rows| rows.len).sum();
+            partners.resize(len, 0);
+            out.end_rows_with(n, |ends| join_pieces(&scratch, &mut partners, ends, 0));
             for rows in &scratch {
-                let base = partners.len() as u32;
-                for &end in &rows.ends {
-                    out.end_row_at((base + end) as usize);
-                }
                 out.extend_direct(&rows.direct);
-                partners.extend_from_slice(&rows.partners[..rows.len]);
             }
-            let len = partners.len();
             out.restore_partners(partners, len);
         }
         out.finish();

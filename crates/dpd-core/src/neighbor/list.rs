@@ -161,15 +161,17 @@ impl PairList {
 
     /// Takes the partner array out for a bulk builder, which writes partners at its own cursor
     /// (the array keeps its old length, so reuse costs no zero-filling) and closes rows with
-    /// [`PairList::end_row_at`] before handing it back with [`PairList::restore_partners`].
+    /// [`PairList::end_rows_with`] before handing it back with [`PairList::restore_partners`].
     pub(crate) fn take_partners(&mut self) -> Vec<u32> {
         std::mem::take(&mut self.partners)
     }
 
-    /// Closes the current row at partner count `len` (bulk builders).
-    #[inline(always)]
-    pub(crate) fn end_row_at(&mut self, len: usize) {
-        self.offsets.push(len as u32);
+    /// Closes the `rows` rows of a list just begun at once (bulk builders): `fill` writes each
+    /// row's end, the partner count after it, into its slice of `rows` entries.
+    pub(crate) fn end_rows_with(&mut self, rows: usize, fill: impl FnOnce(&mut [u32])) {
+        debug_assert_eq!(self.offsets.len(), 1, "end_rows_with closes the rows of a list just begun");
+        self.offsets.resize(rows + 1, 0);
+        fill(&mut self.offsets[1..]);
     }
 
     /// Appends the direct flags of the next rows ([`PairList::is_direct`]), bit k of word w for

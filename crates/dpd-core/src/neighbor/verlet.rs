@@ -82,10 +82,8 @@ impl VerletList {
             if let Some(finest) = self.channels.iter().map(|(s, _)| s.cutoff).reduce(f64::min) {
                 let cell = CellList::cell_size(domain, finest + self.skin);
                 self.cells.bin(particles.positions(), domain, cell, |_| true);
-                self.permutation.clear();
-                self.permutation.extend_from_slice(self.cells.order());
+                self.cells.take_order_for_sorting(&mut self.permutation);
                 particles.permute(&self.permutation);
-                self.cells.sorted_into_order();
                 self.reordered = true;
             }
         }
