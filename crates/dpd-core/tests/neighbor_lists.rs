@@ -223,6 +223,34 @@ fn the_list_is_the_same_for_any_thread_count() {
 }
 
 #[test]
+fn binning_in_parallel_pieces_gives_the_same_cells_and_lists() {
+    // 9,000 particles bin in three pieces on three threads; a cross-group channel bins only
+    // species 0 and 2, so the pieces hold unbinned particles too.
+    let domain = Domain::periodic_cube(12.0).unwrap();
+    let p = random_particles(&domain, 9000, 34);
+    let between = ChannelSpec::between(SpeciesSet::of(&[Species(1)]), SpeciesSet::of(&[Species(0), Species(2)]), 1.1);
+    let within = ChannelSpec::within(SpeciesSet::ALL, 0.9);
+    let build = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut cells = CellList::new();
+            [&between, &within].map(|spec| {
+                let mut list = PairList::default();
+                cells.build(p.positions(), p.species(), &domain, spec, spec.cutoff, &mut list);
+                (list, cells.order().to_vec())
+            })
+        })
+    };
+    let one = build(1);
+    assert_eq!(one[0].0.canonical_pairs(), brute(&p, &domain, &between));
+    assert_eq!(one[0].1.len(), 6000, "species 0 and 2 binned");
+    assert_eq!(one[1].1.len(), 9000);
+    for threads in [2, 3] {
+        assert_eq!(one, build(threads), "lists and cell order on {threads} threads");
+    }
+}
+
+#[test]
 fn small_periodic_boxes_use_the_full_stencil_correctly() {
     // Two and one cells along some axes: offsets -1 and +1 alias; each pair must still appear once.
     for edges in [Vec3::new(2.0, 2.5, 7.0), Vec3::new(2.0, 2.0, 2.0), Vec3::new(5.9, 2.1, 3.0)] {

@@ -10,6 +10,7 @@
 use super::{ChannelSpec, Groups, PairList};
 use crate::domain::Domain;
 use crate::particles::Species;
+use crate::sweep::DisjointWrites;
 use crate::Vec3;
 use rayon::prelude::*;
 
@@ -45,7 +46,7 @@ pub struct CellList {
     /// empty and the positions themselves are scanned.
     in_order: bool,
     slot_of: Vec<u32>,
-    /// Next free slot of each cell while binning.
+    /// Next free slot of each cell while binning, for each piece of the parallel binning.
     fill: Vec<u32>,
     scratch: Vec<Rows>,
     /// The cell size of the last binning.
@@ -197,28 +198,47 @@ impl CellList {
             )
             .collect_into_vec(&mut cells_of);
         self.slot_of = cells_of;
-        for &c in &self.slot_of {
-            if c != NOT_BINNED {
-                self.cell_start[c as usize + 1] += 1;
-            }
-        }
-        for c in 0..cells {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
-        let binned = self.cell_start[cells] as usize;
-        self.members.clear();
-        self.members.resize(binned, 0);
+        // A stable counting sort by cell (each cell's members in storage order) over `pieces`
+        // consecutive ranges of particles, counted and placed in parallel: `fill` holds, piece
+        // after piece, the next free slot of each cell.
+        let threads = rayon::current_num_threads();
+        let pieces = if threads > 1 { threads.min(n.div_ceil(PIECE)).max(1) } else { 1 };
+        let per_piece = n.div_ceil(pieces).max(1);
         self.fill.clear();
-        self.fill.extend_from_slice(&self.cell_start[..cells]);
-        for i in 0..n {
-            let c = self.slot_of[i];
-            if c != NOT_BINNED {
-                let slot = self.fill[c as usize] as usize;
-                self.fill[c as usize] += 1;
-                self.members[slot] = i as u32;
-                self.slot_of[i] = slot as u32;
+        self.fill.resize(pieces * cells, 0);
+        self.fill.par_chunks_mut(cells).zip(self.slot_of.par_chunks(per_piece)).for_each(|(counts, cells_of)| {
+            for &c in cells_of {
+                if c != NOT_BINNED {
+                    counts[c as usize] += 1;
+                }
+            }
+        });
+        let mut binned = 0;
+        for c in 0..cells {
+            self.cell_start[c] = binned;
+            for k in 0..pieces {
+                binned += std::mem::replace(&mut self.fill[k * cells + c], binned);
             }
         }
+        self.cell_start[cells] = binned;
+        self.members.clear();
+        self.members.resize(binned as usize, 0);
+        let members = DisjointWrites::new(&mut self.members);
+        self.fill.par_chunks_mut(cells).zip(self.slot_of.par_chunks_mut(per_piece)).enumerate().for_each(
+            |(k, (next, cells_of))| {
+                for (i, c) in (k * per_piece..).zip(cells_of) {
+                    if *c != NOT_BINNED {
+                        let slot = next[*c as usize];
+                        next[*c as usize] += 1;
+                        // SAFETY: piece k's slots in cell c are the range after the earlier
+                        // pieces' and before the later ones', all below `binned`: no two
+                        // particles get the same slot.
+                        unsafe { members.update(slot as usize, |m| *m = i as u32) };
+                        *c = slot;
+                    }
+                }
+            },
+        );
     }
 
     /// Bytes of heap memory the grid holds (cells, binned copies, scratch of the parallel build).
