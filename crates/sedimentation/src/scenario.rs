@@ -244,7 +244,9 @@ pub enum FitName {
 pub struct ContactSettings {
     /// k_n in DPD units; default: the smallest that keeps overlaps below `max_overlap` of the
     /// smallest diameter, both on impact at the fastest Stokes speed and under the dry bed's
-    /// weight.
+    /// weight, and at least 4 times the fluid's depletion stiffness (the rate at which the
+    /// attraction of two touching grains' exclusion shells grows as they overlap, about p π r;
+    /// softer springs let grains sink into each other at fine resolutions).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
     /// Largest overlap aimed for, as a fraction of the smallest diameter.

@@ -271,11 +271,18 @@ impl Plan {
             None => {
                 let eps = scenario.contact.max_overlap;
                 let pressure = bed_pressure(&solids, gravity, edges);
-                let pair = |a: &SolidPlan, b: Option<&SolidPlan>| automatic_stiffness(a, b, pressure, dpd.kt, eps);
+                let fluid_pressure = dpd.density * dpd.kt + GW_ALPHA * repulsion * dpd.density * dpd.density;
+                let pair = |a: &SolidPlan, b: Option<&SolidPlan>| {
+                    let needed = automatic_stiffness(a, b, pressure, dpd.kt, eps);
+                    needed.max(DEPLETION_MARGIN * depletion_stiffness(a, b, fluid_pressure))
+                };
                 (
                     solids.iter().map(|a| solids.iter().map(|b| pair(a, Some(b))).collect()).collect(),
                     solids.iter().map(|a| pair(a, None)).collect(),
-                    format!("per pair, the smallest keeping overlaps below {eps} of the smaller diameter"),
+                    format!(
+                        "per pair, the smallest keeping overlaps below {eps} of the smaller diameter, and at least \
+                         {DEPLETION_MARGIN} times the fluid's depletion stiffness"
+                    ),
                 )
             }
         };
@@ -364,6 +371,37 @@ fn bed_pressure(solids: &[SolidPlan], gravity: f64, edges: [f64; 3]) -> f64 {
     solids.iter().map(|s| s.volume_fraction * volume * s.mass_density * gravity).sum::<f64>() / (edges[0] * edges[1])
 }
 
+/// How many times the fluid's depletion stiffness ([`depletion_stiffness`]) k_n is at least: the
+/// contact's net stiffness k_n − k_dep is then at least 3/4 of k_n, so the peak overlaps stay
+/// within 1.15 (impact) and 1.33 (static load) times the aimed-for ones.
+const DEPLETION_MARGIN: f64 = 4.0;
+
+/// Upper bound on the rate at which the fluid's depletion attraction between two touching
+/// grains of species `a` and `b` (or `a` and a wall) grows as they overlap, force per DPD
+/// length: the fluid (pressure `fluid_pressure`) kept out of both exclusion shells (radius
+/// r_cut, Eq. 20, of the largest grains) pushes them together with p π ρ², ρ the radius of the
+/// circle where the shells meet. The mean-force correction cancels the attraction at rest down
+/// to contact and holds its contact value at overlap, so an overlap δ leaves an uncancelled
+/// pull of about k_dep δ; a spring no stiffer than that lets the grains sink into each other.
+/// Measured mean forces at contact are about half of p π ρ² (the fluid thins gradually
+/// inside the shell), so this bounds k_dep from above.
+fn depletion_stiffness(a: &SolidPlan, b: Option<&SolidPlan>, fluid_pressure: f64) -> f64 {
+    let shell = |s: &SolidPlan| fits::cutoff(s.radius_range.1).unwrap_or(s.cutoff);
+    let (r_a, shell_a) = (a.radius_range.1, shell(a));
+    match b {
+        // Against a plane at distance h from the centre: ρ² = A² − h², dρ²/dh = −2h at h = r_a.
+        None => fluid_pressure * std::f64::consts::PI * 2.0 * r_a,
+        // Centres d apart: the shells meet at x = (d² + A² − B²) / 2d from a's centre, ρ² = A² −
+        // x², dρ²/dd = −x (1 − (A² − B²) / d²) at contact, d = r_a + r_b.
+        Some(b) => {
+            let (d, shell_b) = (r_a + b.radius_range.1, shell(b));
+            let skew = (shell_a * shell_a - shell_b * shell_b) / (d * d);
+            let x = 0.5 * d * (1.0 + skew);
+            fluid_pressure * std::f64::consts::PI * (x * (1.0 - skew)).max(0.0)
+        }
+    }
+}
+
 /// The smallest k_n keeping the peak overlap of species `a` against `b` (or a wall) below
 /// `max_overlap` of the smaller diameter, both on impact of the pair's heaviest grains at the
 /// faster of their Stokes and thermal speeds (δ = v √(m_eff / k_n)) and under the dry bed's
@@ -383,4 +421,76 @@ fn automatic_stiffness(a: &SolidPlan, b: Option<&SolidPlan>, pressure: f64, kt: 
     };
     let allowed = max_overlap * d_min;
     (effective_mass * v * v / (allowed * allowed)).max(pressure * d_a * d_b / allowed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets;
+
+    fn plan(name: &str) -> Plan {
+        Plan::new(&presets::preset(name).unwrap()).unwrap()
+    }
+
+    fn fluid_pressure(plan: &Plan) -> f64 {
+        let f = &plan.fluid;
+        f.density * f.kt + GW_ALPHA * f.repulsion * f.density * f.density
+    }
+
+    #[test]
+    fn the_depletion_stiffness_is_p_pi_r_for_equal_grains_and_symmetric() {
+        let p = plan("default");
+        let pressure = fluid_pressure(&p);
+        let (al, hdpe) = (&p.solids[0], &p.solids[1]);
+        let pi = std::f64::consts::PI;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+        // Equal shells meet half-way: ρ² = A² − d²/4, |dρ²/dd| = d/2 = r.
+        assert!(close(depletion_stiffness(al, Some(al), pressure), pressure * pi * al.radius_range.1));
+        assert!(close(depletion_stiffness(al, None, pressure), 2.0 * pressure * pi * al.radius_range.1));
+        assert!(close(depletion_stiffness(al, Some(hdpe), pressure), depletion_stiffness(hdpe, Some(al), pressure)));
+        // Between the two equal-grain values: the smaller grain's shell meets the larger's
+        // closer to the smaller's own centre.
+        let mixed = depletion_stiffness(al, Some(hdpe), pressure);
+        assert!(
+            mixed > depletion_stiffness(hdpe, Some(hdpe), pressure)
+                && mixed < depletion_stiffness(al, Some(al), pressure)
+        );
+    }
+
+    #[test]
+    fn contacts_are_stiffer_than_the_fluids_depletion_pull() {
+        // At n_ratio = 5 the impact and bed-pressure rules alone give k_n = 150 between Al
+        // grains, below the depletion stiffness (about 250): touching grains sank into each
+        // other (overlap 3.0 of a diameter of 5 after 20,000 settling steps).
+        for name in ["coarse-graining-5", "table2", "default", "al-size-50"] {
+            let p = plan(name);
+            let pressure = fluid_pressure(&p);
+            for (a, sa) in p.solids.iter().enumerate() {
+                let floor = DEPLETION_MARGIN * depletion_stiffness(sa, None, pressure);
+                assert!(p.wall_stiffness[a] >= floor * (1.0 - 1e-12), "{name}: wall stiffness of {}", sa.name);
+                for (b, sb) in p.solids.iter().enumerate() {
+                    let floor = DEPLETION_MARGIN * depletion_stiffness(sa, Some(sb), pressure);
+                    assert!(p.stiffness[a][b] >= floor * (1.0 - 1e-12), "{name}: {}-{}", sa.name, sb.name);
+                }
+            }
+        }
+        // Where the impact and pressure rules already give more, they decide: every preset at
+        // the default's resolution keeps the springs of those two rules, and so do the two
+        // coarsest coarse-graining presets.
+        let coarse = ["coarse-graining-1", "coarse-graining-2", "coarse-graining-1-al20"];
+        for &name in presets::NAMES.iter().filter(|n| !n.starts_with("coarse") && **n != "table2").chain(&coarse) {
+            let p = plan(name);
+            let bed = bed_pressure(&p.solids, p.gravity, p.edges);
+            let eps = presets::preset(name).unwrap().contact.max_overlap;
+            for (a, sa) in p.solids.iter().enumerate() {
+                for (b, sb) in p.solids.iter().enumerate() {
+                    assert_eq!(p.stiffness[a][b], automatic_stiffness(sa, Some(sb), bed, p.fluid.kt, eps), "{name}");
+                }
+                assert_eq!(p.wall_stiffness[a], automatic_stiffness(sa, None, bed, p.fluid.kt, eps), "{name}");
+            }
+        }
+        // At n_ratio = 5 the floor decides, and is well above the old springs.
+        let p = plan("coarse-graining-5");
+        assert!(p.stiffness[0][0] > 6.0 * 150.0, "Al-Al k_n {}", p.stiffness[0][0]);
+    }
 }
