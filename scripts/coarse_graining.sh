@@ -2,7 +2,8 @@
 # The coarse-graining study of seed §2.3.2 (Table 1, Figs. 4-6) at a reduced scale: the
 # coarse-graining-N presets (Al grains alone, n_ratio N = D_Al / L, g_DPD = 0.202 / N^3) cut to a
 # column HEIGHT_D grain diameters tall (the presets: 200) and WINDOW_D diameters of Stokes fall
-# (settling stops at that physical time at the latest), recording every RECORD steps; drying is
+# (settling runs to that physical time: the settled criterion is disabled, so every run covers
+# the same window), recording every RECORD steps; drying is
 # cut to 1,000 DEM steps (the study reads the settling stage only). Then the
 # coarse-graining-1-alPP presets (phi_Al = 5-20 % at n_ratio 1) the same way in a column
 # PHI_HEIGHT_D tall over PHI_WINDOW_D diameters of fall. The table at the end reads each run's
@@ -14,7 +15,7 @@
 #   - the centroid's mean descent speed over the window against Stokes' speed, and the noise of
 #     the Al grains' mean vertical velocity V_ave: its sd over its mean, and how often it
 #     changes sign between records (oscillation).
-#   scripts/coarse_graining.sh [n_ratio ...]      (default: 1 2 3 4 5; about 40 minutes on 2 cores)
+#   scripts/coarse_graining.sh [n_ratio ...]      (default: 1 2 3 4 5; about 41 minutes on 2 cores)
 # Environment: HEIGHT_D (10), WINDOW_D (2), PHI_HEIGHT_D (20), PHI_WINDOW_D (8), RECORD (100),
 # PHI (1 to run the phi_Al series, the default; 0 to skip it).
 set -euo pipefail
@@ -44,6 +45,8 @@ text = re.sub(r'(?m)^name = .*$', 'name = \"$name\"', text, count=1)
 text = re.sub(r'(?m)^height = .*$', f'height = {$height_d * d!r}', text)
 text = re.sub(r'(?m)^max_time = .*$', f'max_time = {$window_d * d / stokes!r}', text)
 text = re.sub(r'(?m)^record_every = .*$', 'record_every = $RECORD', text)
+# Every run covers the whole window: the settled criterion is pushed out of reach.
+text = re.sub(r'(?m)^settled_window = .*$', 'settled_window = 1e9', text)
 text = re.sub(r'(?m)^dry_max_steps = .*$', 'dry_max_steps = 1000', text)
 print(text)" > "$OUT/$name.toml"
   echo "== $name" >&2
