@@ -271,7 +271,7 @@ impl Plan {
             None => {
                 let eps = scenario.contact.max_overlap;
                 let pressure = bed_pressure(&solids, gravity, edges);
-                let fluid_pressure = dpd.density * dpd.kt + GW_ALPHA * repulsion * dpd.density * dpd.density;
+                let fluid_pressure = groot_warren_pressure(dpd.density, repulsion, dpd.kt);
                 let pair = |a: &SolidPlan, b: Option<&SolidPlan>| {
                     let needed = automatic_stiffness(a, b, pressure, dpd.kt, eps);
                     needed.max(DEPLETION_MARGIN * depletion_stiffness(a, b, fluid_pressure))
@@ -371,6 +371,11 @@ fn bed_pressure(solids: &[SolidPlan], gravity: f64, edges: [f64; 3]) -> f64 {
     solids.iter().map(|s| s.volume_fraction * volume * s.mass_density * gravity).sum::<f64>() / (edges[0] * edges[1])
 }
 
+/// The DPD fluid's pressure p = ρ k_BT + α a ρ² (Groot & Warren 1997), DPD units.
+fn groot_warren_pressure(density: f64, repulsion: f64, kt: f64) -> f64 {
+    density * kt + GW_ALPHA * repulsion * density * density
+}
+
 /// How many times the fluid's depletion stiffness ([`depletion_stiffness`]) k_n is at least: the
 /// contact's net stiffness k_n − k_dep is then at least 3/4 of k_n, so the peak overlaps stay
 /// within 1.15 (impact) and 1.33 (static load) times the aimed-for ones.
@@ -433,8 +438,7 @@ mod tests {
     }
 
     fn fluid_pressure(plan: &Plan) -> f64 {
-        let f = &plan.fluid;
-        f.density * f.kt + GW_ALPHA * f.repulsion * f.density * f.density
+        groot_warren_pressure(plan.fluid.density, plan.fluid.repulsion, plan.fluid.kt)
     }
 
     #[test]
