@@ -73,6 +73,16 @@ fn bad_scenarios_name_the_field_and_its_range() {
     let e = message(s.validate());
     assert!(e.contains("solid[0] (Al).density") && e.contains("> 0"), "{e}");
 
+    // Species names key the output columns: a repeated one (in any case) or one that is not a
+    // single CSV field is refused.
+    let mut s = base.clone();
+    s.solids[1].name = "al".to_string();
+    let e = message(s.validate());
+    assert!(e.contains("solid[1] (al).name") && e.contains("solid[0]'s \"Al\""), "{e}");
+    s.solids[1].name = "HDPE, coarse".to_string();
+    let e = message(s.validate());
+    assert!(e.contains("solid[1] (HDPE, coarse).name") && e.contains("letters, digits"), "{e}");
+
     let e = message(presets::preset("chute"));
     assert!(e.contains("\"chute\"") && e.contains("default") && e.contains("al-size-50"), "{e}");
 

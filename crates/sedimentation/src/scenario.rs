@@ -415,6 +415,27 @@ impl Scenario {
         }
         for (k, s) in self.solids.iter().enumerate() {
             let name = |f: &str| format!("solid[{k}] ({}).{f}", s.name);
+            // The name keys the species' columns in settling.csv and gradation.csv and its
+            // `<name>_fraction` entries in the summary (lower-cased), so it must be one CSV
+            // field and differ from every other species' name in any case.
+            let plain = |c: char| c.is_alphanumeric() || matches!(c, '-' | '_' | '.');
+            if s.name.is_empty() || !s.name.chars().all(plain) {
+                return Err(SedimentationError::field(
+                    name("name"),
+                    format!("{:?}", s.name),
+                    "non-empty: letters, digits, '-', '_' and '.' only",
+                ));
+            }
+            if let Some(other) = self.solids[..k].iter().position(|o| o.name.to_lowercase() == s.name.to_lowercase()) {
+                return Err(SedimentationError::field(
+                    name("name"),
+                    format!("{:?}", s.name),
+                    format!(
+                        "different from solid[{other}]'s {:?} (names key the output columns, in any case)",
+                        self.solids[other].name
+                    ),
+                ));
+            }
             positive(&name("density"), s.density)?;
             let (min, max) = s.diameter.range();
             positive(&name("diameter.min"), min)?;
