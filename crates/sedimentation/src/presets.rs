@@ -110,20 +110,31 @@ fn table2() -> Scenario {
     s
 }
 
-/// Fig. 13: the default with `percent` % solids, Al:HDPE = 1:3.
-fn solid_fraction(percent: f64) -> Scenario {
+/// The default for a trend study: settling runs the whole 12 ms. From 20 % solids the
+/// suspension settles hindered, its Al at about 5 % of Stokes' speed, so the default's speed
+/// criterion (centroids slower than 5 % of Stokes over 40 time units) ended those runs with
+/// the grains still spread through the column.
+fn trend_study(name: String) -> Scenario {
     let mut s = default_scenario();
-    s.name = format!("solid-fraction-{percent}");
+    s.name = name;
+    s.stop.settled_speed_fraction = 0.0;
+    s
+}
+
+/// Fig. 13: the default with `percent` % solids, Al:HDPE = 1:3, for the whole 12 ms.
+fn solid_fraction(percent: f64) -> Scenario {
+    let mut s = trend_study(format!("solid-fraction-{percent}"));
     s.solids[0].volume_fraction = 0.25 * percent / 100.0;
     s.solids[1].volume_fraction = 0.75 * percent / 100.0;
     s
 }
 
 /// Fig. 15: D_Al = `diameter` μm (± 1 μm Gaussian, ± 3 μm range), D_HDPE = 24 μm, ϕ_Al = 5 %,
-/// ϕ_HDPE = 15 %, in a 170 μm wide column.
+/// ϕ_HDPE = 15 %, in a 170 μm wide column, for 36 ms (in 12 ms the Al falls 1-6 of the
+/// column's 38 units at these 20 % solids).
 fn al_size(diameter: f64) -> Scenario {
-    let mut s = default_scenario();
-    s.name = format!("al-size-{diameter}");
+    let mut s = trend_study(format!("al-size-{diameter}"));
+    s.stop.max_time = 36.0e-3;
     s.solids[0].diameter = gaussian(diameter, 1.0, diameter - 3.0, diameter + 3.0);
     s.solids[1].diameter = gaussian(24.0, 1.0, 21.0, 27.0);
     s.solids[0].volume_fraction = 0.05;

@@ -311,7 +311,9 @@ pub struct StopCriteria {
     /// Fluid relaxation before settling, in DPD time.
     pub relax_time: f64,
     /// Settling ends when every species' centroid descends slower than this fraction of its
-    /// Stokes speed over `settled_window`...
+    /// Stokes speed over `settled_window` (0: never; settling then runs to `max_time`. Dense
+    /// suspensions settle hindered, at a few per cent of Stokes' speed, so a fraction of 0.05
+    /// can end their settling long before a bed forms)...
     pub settled_speed_fraction: f64,
     /// ... the window, in DPD time.
     pub settled_window: f64,
@@ -517,7 +519,7 @@ impl Scenario {
         }
         let s = &self.stop;
         non_negative("stop.relax_time", s.relax_time)?;
-        positive("stop.settled_speed_fraction", s.settled_speed_fraction)?;
+        non_negative("stop.settled_speed_fraction", s.settled_speed_fraction)?;
         positive("stop.settled_window", s.settled_window)?;
         positive("stop.max_time", s.max_time)?;
         in_range("stop.dry_energy_fraction", s.dry_energy_fraction, 0.0, 1.0, "in (0, 1)", true)?;

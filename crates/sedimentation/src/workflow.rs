@@ -303,6 +303,9 @@ fn settling_csv(records: &[Record], names: &[String]) -> String {
 /// Whether every species' centroid descended slower than `fraction` of its Stokes speed over
 /// the last `window` of time.
 fn settled(records: &[Record], plan: &Plan, fraction: f64, window: f64) -> bool {
+    if fraction == 0.0 {
+        return false;
+    }
     let Some(now) = records.last() else { return false };
     let Some(then) = records.iter().rev().find(|r| r.time <= now.time - window) else { return false };
     let span = now.time - then.time;
@@ -726,4 +729,44 @@ fn dry(
         if at_rest { "" } else { " (step limit reached before rest)" }
     ));
     Ok((sim, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets;
+
+    /// Records every 10 time units with centroids descending at `speed` times each species'
+    /// Stokes speed.
+    fn records(plan: &Plan, speed: f64) -> Vec<Record> {
+        (0..10)
+            .map(|k| {
+                let time = 10.0 * k as f64;
+                Record {
+                    step: k,
+                    time,
+                    time_s: time * plan.units.time,
+                    settled_fraction: 0.0,
+                    fluid_temperature: 1.0,
+                    centroid: plan.solids.iter().map(|s| 20.0 - speed * s.stokes_velocity * time).collect(),
+                    mean_vz: vec![0.0; plan.solids.len()],
+                    front: vec![0.0; plan.solids.len()],
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_speed_criterion_ends_settling_below_its_fraction_and_never_at_zero() {
+        let plan = Plan::new(&presets::preset("default").unwrap()).unwrap();
+        // Hindered settling at 3 % of Stokes' speed counts as settled at 5 %, not at 1 %.
+        assert!(settled(&records(&plan, 0.03), &plan, 0.05, 40.0));
+        assert!(!settled(&records(&plan, 0.03), &plan, 0.01, 40.0));
+        // A window longer than the records: not yet.
+        assert!(!settled(&records(&plan, 0.03), &plan, 0.05, 200.0));
+        // Fraction 0 turns the criterion off, even for grains at rest or rising.
+        assert!(!settled(&records(&plan, 0.0), &plan, 0.0, 40.0));
+        assert!(!settled(&records(&plan, -0.1), &plan, 0.0, 40.0));
+        assert!(settled(&records(&plan, -0.1), &plan, 0.05, 40.0));
+    }
 }
