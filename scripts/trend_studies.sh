@@ -2,7 +2,7 @@
 # The trend studies of seed §4 at the default preset's scale (150 or 170 um wide, 480 um tall
 # columns, L = 12.5 um): solid fraction 10-50 % (Fig. 13) and Al size 28-50 um (Fig. 15).
 # Each run writes sedimentation-out/<preset>/; the table at the end reads their summary.json.
-#   scripts/trend_studies.sh [preset ...]      (default: all nine; about an hour on 2 cores)
+#   scripts/trend_studies.sh [preset ...]      (default: all nine; 1-2 hours on 2 cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 presets=("$@")
