@@ -110,7 +110,7 @@ fn table2() -> Scenario {
     s
 }
 
-/// The default for a trend study: settling runs the whole 12 ms. From 20 % solids the
+/// The default for a trend study: settling runs to its time limit. From 20 % solids the
 /// suspension settles hindered, its Al at about 5 % of Stokes' speed, so the default's speed
 /// criterion (centroids slower than 5 % of Stokes over 40 time units) ended those runs with
 /// the grains still spread through the column.

@@ -304,6 +304,12 @@ impl Default for GravitySettings {
     }
 }
 
+/// The name under which a species' per-layer entries appear in the summary
+/// (`<key>_fraction`): its name lower-cased. Two species must not share one.
+pub fn summary_key(name: &str) -> String {
+    name.to_lowercase()
+}
+
 /// When the stages end.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -428,7 +434,7 @@ impl Scenario {
                     "non-empty: letters, digits, '-', '_' and '.' only",
                 ));
             }
-            if let Some(other) = self.solids[..k].iter().position(|o| o.name.to_lowercase() == s.name.to_lowercase()) {
+            if let Some(other) = self.solids[..k].iter().position(|o| summary_key(&o.name) == summary_key(&s.name)) {
                 return Err(SedimentationError::field(
                     name("name"),
                     format!("{:?}", s.name),

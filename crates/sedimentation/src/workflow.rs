@@ -494,7 +494,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
         .map(|l| {
             let mut m = serde_json::Map::new();
             for (name, f) in names.iter().zip(&l.fractions) {
-                m.insert(format!("{}_fraction", name.to_lowercase()), (*f).into());
+                m.insert(format!("{}_fraction", crate::scenario::summary_key(name)), (*f).into());
             }
             m.insert("mixture_density".into(), l.mixture_density.into());
             m
