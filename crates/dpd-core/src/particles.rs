@@ -570,6 +570,12 @@ impl Particles {
         0.5 * self.masses.iter().zip(&self.velocities).map(|(&m, v)| m * v.length_squared()).sum::<f64>()
     }
 
+    /// Kinetic energy of the motion along the unit vector `direction`, Σ ½ m (v · direction)²
+    /// (for example the vertical part, which a settling bed loses last).
+    pub fn kinetic_energy_along(&self, direction: Vec3) -> f64 {
+        0.5 * self.masses.iter().zip(&self.velocities).map(|(&m, v)| m * v.dot(direction).powi(2)).sum::<f64>()
+    }
+
     /// Total rotational kinetic energy Σ ½ I ω².
     pub fn rotational_energy(&self) -> f64 {
         let inertia = |k: f64| if k > 0.0 { 1.0 / k } else { 0.0 };
@@ -713,6 +719,19 @@ mod tests {
         assert!(matches!(p.push(ParticleInit::new(Species(1), Vec3::ZERO)), Err(CoreError::UnknownSpecies { .. })));
         assert!(Particles::new(0).is_err());
         assert!(p.is_empty());
+    }
+
+    #[test]
+    fn the_kinetic_energy_splits_over_three_orthogonal_directions() {
+        let mut p = three();
+        p.velocities_mut()[2] = Vec3::new(0.5, -2.0, 3.0);
+        // Particle 1: mass 2, v = x̂; particle 2: mass 3.
+        assert_eq!(p.kinetic_energy_along(Vec3::Z), 0.5 * 3.0 * 9.0);
+        assert_eq!(p.kinetic_energy_along(-Vec3::X), 0.5 * (2.0 + 3.0 * 0.25));
+        let d = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let (a, b) = (Vec3::new(1.0, -1.0, 0.0).normalize(), Vec3::Z);
+        let sum = p.kinetic_energy_along(d) + p.kinetic_energy_along(a) + p.kinetic_energy_along(b);
+        assert!((sum - p.kinetic_energy()).abs() < 1e-12 * p.kinetic_energy());
     }
 
     #[test]

@@ -325,7 +325,9 @@ pub struct StopCriteria {
     pub settled_window: f64,
     /// ... or at this physical time in s at the latest.
     pub max_time: f64,
-    /// Drying ends when the grains' kinetic energy falls below this fraction of its peak ...
+    /// Drying ends when the kinetic energy of the grains' vertical motion (Σ ½ m v_z²) falls
+    /// below this fraction of its peak (grains rolling on the floor or spinning in place keep
+    /// energy the contact law cannot take, and do not change the layers) ...
     pub dry_energy_fraction: f64,
     /// ... or after this many DEM steps.
     pub dry_max_steps: u64,

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use dpd_core::{Domain, ParticleInit, Particles, Species};
+use dpd_core::{Domain, ParticleInit, Particles, Species, Vec3};
 use integrator::Simulation;
 use serde::{Deserialize, Serialize};
 
@@ -124,8 +124,11 @@ pub struct DryReport {
     pub steps: u64,
     /// The time step.
     pub dt: f64,
-    /// Largest and final kinetic energy of the grains.
+    /// Largest and final kinetic energy of the grains (translation and rotation).
     pub kinetic_energy: (f64, f64),
+    /// Largest and final kinetic energy of the grains' vertical motion, Σ ½ m v_z², which
+    /// `stop.dry_energy_fraction` is judged on.
+    pub vertical_energy: (f64, f64),
     /// Whether it came to rest within the step limit.
     pub at_rest: bool,
 }
@@ -672,8 +675,12 @@ fn closest_fluid(p: &Particles, domain: &Domain) -> f64 {
 }
 
 /// Stage 3: the grains of `settled` alone (fluid removed, at rest), packed under their full
-/// weight until their kinetic energy falls below the set fraction of its peak (after at least
-/// the time to fall the column's height).
+/// weight until the kinetic energy of their vertical motion falls below the set fraction of its
+/// peak, and stays there for the time to fall two diameters of the smallest grain twice (after
+/// at least the time to fall the column's height). The vertical part, not the
+/// whole: the contact law has no rolling or twisting resistance (nor has the seed's), so a grain
+/// rolling on the floor, or spinning about the normal of its one contact, keeps its energy for
+/// ever, while the heights that the layers are cut by no longer change.
 fn dry(
     scenario: &Scenario,
     plan: &Plan,
@@ -697,14 +704,23 @@ fn dry(
     }
     let mut sim = model::simulation(scenario, plan, &[], grains, settled.domain().clone(), Stage::Dry, 0)?;
     let dt = sim.scheme().dt();
-    let fall_time = (2.0 * plan.edges[2] / plan.gravity.max(f64::MIN_POSITIVE)).sqrt();
+    let g = plan.gravity.max(f64::MIN_POSITIVE);
+    let fall_time = (2.0 * plan.edges[2] / g).sqrt();
+    // The energy must stay below the threshold this long: a grain in flight gains a vertical
+    // speed of g·quiet_time = 2 √(4 r g) within it, so a bounce of any height shows at least
+    // 2 m g r of vertical energy at some check, not the near zero of its apex.
+    let r_min = sim.particles().radii().iter().copied().fold(f64::INFINITY, f64::min);
+    let quiet_time = 2.0 * (4.0 * r_min / g).sqrt();
+    let mut quiet_since = None;
     let kinetic = |s: &Simulation| s.particles().kinetic_energy() + s.particles().rotational_energy();
-    let (mut peak, mut at_rest) = (0.0f64, false);
+    let vertical = |s: &Simulation| s.particles().kinetic_energy_along(Vec3::Z);
+    let (mut peak, mut peak_vertical, mut at_rest) = (0.0f64, 0.0f64, false);
     let max_steps = scenario.stop.dry_max_steps;
     while sim.step() < max_steps {
         sim.run(200.min(max_steps - sim.step()))?;
-        let e = kinetic(&sim);
-        peak = peak.max(e);
+        peak = peak.max(kinetic(&sim));
+        let e = vertical(&sim);
+        peak_vertical = peak_vertical.max(e);
         if sim.step() % 5000 == 0 {
             observer.progress(&Progress {
                 stage: "dry",
@@ -714,18 +730,31 @@ fn dry(
                 settled_fraction: settled_fraction(sim.particles(), sim.domain(), 0.0),
             });
         }
-        if sim.time() > fall_time && e <= scenario.stop.dry_energy_fraction * peak {
-            at_rest = true;
-            break;
+        if e > scenario.stop.dry_energy_fraction * peak_vertical {
+            quiet_since = None;
+        } else if sim.time() > fall_time {
+            let since = *quiet_since.get_or_insert(sim.time());
+            if sim.time() - since >= quiet_time {
+                at_rest = true;
+                break;
+            }
         }
     }
-    let report = DryReport { steps: sim.step(), dt, kinetic_energy: (peak, kinetic(&sim)), at_rest };
+    let report = DryReport {
+        steps: sim.step(),
+        dt,
+        kinetic_energy: (peak, kinetic(&sim)),
+        vertical_energy: (peak_vertical, vertical(&sim)),
+        at_rest,
+    };
     observer.message(&format!(
-        "drying: {} DEM steps (dt {:.3e}), kinetic energy {:.3e} -> {:.3e}{}",
+        "drying: {} DEM steps (dt {:.3e}), kinetic energy {:.3e} -> {:.3e}, of the vertical motion {:.3e} -> {:.3e}{}",
         report.steps,
         dt,
         peak,
         report.kinetic_energy.1,
+        peak_vertical,
+        report.vertical_energy.1,
         if at_rest { "" } else { " (step limit reached before rest)" }
     ));
     Ok((sim, report))
@@ -768,5 +797,39 @@ mod tests {
         assert!(!settled(&records(&plan, 0.0), &plan, 0.0, 40.0));
         assert!(!settled(&records(&plan, -0.1), &plan, 0.0, 40.0));
         assert!(settled(&records(&plan, -0.1), &plan, 0.05, 40.0));
+    }
+
+    #[test]
+    fn drying_ends_although_a_grain_rolls_and_spins_on_the_floor() {
+        let mut scenario = presets::preset("default").unwrap();
+        let plan = Plan::new(&scenario).unwrap();
+        let domain = mixing::domain(&scenario, &plan).unwrap();
+        let (r, density) = (plan.solids[0].radius_range.0, plan.solids[0].mass_density);
+        let grain = |x: f64, y: f64, z: f64| {
+            ParticleInit::new(model::solid_species(0), Vec3::new(x, y, z))
+                .radius(r)
+                .mass(density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        };
+        let mut grains = Particles::new(scenario.solids.len() as u16 + 2).unwrap();
+        // A grain resting on the floor with a second one balanced off-centre on its top: the
+        // second rolls off and on along the floor, where nothing in the law can stop it.
+        let (x, y) = (0.3 * domain.lengths().x, 0.5 * domain.lengths().y);
+        grains.push(grain(x, y, r)).unwrap();
+        let tilt: f64 = 0.3;
+        grains.push(grain(x + 2.0 * r * tilt.sin(), y, r + 2.0 * r * tilt.cos())).unwrap();
+        let settled = model::simulation(&scenario, &plan, &[], grains, domain, model::Stage::Dry, 0).unwrap();
+        let fall_steps = (2.0 * plan.edges[2] / plan.gravity).sqrt() / settled.scheme().dt();
+        scenario.stop.dry_max_steps = (20.0 * fall_steps) as u64;
+        let (dried, report) = dry(&scenario, &plan, &settled, &mut Quiet).unwrap();
+        let p = dried.particles();
+        let rolled = p.index_of(1).unwrap();
+        assert!(report.at_rest, "{report:?}");
+        // The rolling grain kept its energy: a criterion on all of it would not end.
+        assert!(
+            report.kinetic_energy.1 > 1e3 * scenario.stop.dry_energy_fraction * report.kinetic_energy.0,
+            "{report:?}"
+        );
+        assert!(p.velocities()[rolled].x > 0.0 && p.angular_velocities()[rolled].y > 0.0);
+        assert!((p.positions()[rolled].z - r).abs() < 0.01 * r, "{:?}", p.positions()[rolled]);
     }
 }
