@@ -173,8 +173,10 @@ pub trait PairKernel: Send + Sync + 'static {
 
     /// Some(rule) if the law acts only between particles closer than a distance set by their
     /// radii, `rule.slope · (R_i + R_j) + rule.offset` (grains of many sizes): the adapter then
-    /// skips farther pairs without calling [`PairKernel::evaluate`] (their history is reset).
-    /// `None` (the default): only the species cutoff applies.
+    /// skips farther pairs without calling [`PairKernel::evaluate`] (their history is reset),
+    /// and the neighbour list leaves out those beyond the rule + skin (a small grain's row does
+    /// not reach out to the largest grain's range). `None` (the default): only the species
+    /// cutoff applies.
     fn radius_cutoff(&self) -> Option<RadiusCutoff> {
         None
     }
@@ -373,7 +375,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
     }
 
     fn channels(&self) -> Vec<ChannelSpec> {
-        vec![ChannelSpec { groups: self.groups, cutoff: self.range }]
+        vec![ChannelSpec { groups: self.groups, cutoff: self.range, radius_rule: self.kernel.radius_cutoff() }]
     }
 
     fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {

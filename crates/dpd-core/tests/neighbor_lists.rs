@@ -3,7 +3,9 @@
 //! cross-group channels and boxes too small for a half stencil.
 
 use dpd_core::neighbor::{CellList, ChannelSpec, Groups, PairList, SpeciesSet};
-use dpd_core::{Boundary, BruteForce, Domain, Neighbor, ParticleInit, Particles, Species, Vec3, VerletList};
+use dpd_core::{
+    Boundary, BruteForce, Domain, Neighbor, ParticleInit, Particles, RadiusCutoff, Species, Vec3, VerletList,
+};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -34,7 +36,7 @@ fn brute(p: &Particles, domain: &Domain, spec: &ChannelSpec) -> Vec<(u32, u32)> 
 
 fn cells(p: &Particles, domain: &Domain, spec: &ChannelSpec) -> Vec<(u32, u32)> {
     let mut list = PairList::default();
-    CellList::new().build(p.positions(), p.species(), domain, spec, spec.cutoff, &mut list);
+    CellList::new().build(p, domain, spec, spec.cutoff, &mut list);
     list.canonical_pairs()
 }
 
@@ -67,7 +69,7 @@ proptest! {
         let domain = domain_of(Vec3::new(ex, ey, ez), closed_z);
         let n = (density * domain.volume()) as usize;
         let p = random_particles(&domain, n, seed);
-        let spec = ChannelSpec { groups, cutoff };
+        let spec = ChannelSpec { groups, cutoff, radius_rule: None };
         prop_assert_eq!(cells(&p, &domain, &spec), brute(&p, &domain, &spec));
     }
 
@@ -133,7 +135,7 @@ proptest! {
                                          groups in groups(), seed in any::<u64>()) {
         let domain = domain_of(Vec3::new(ex, ey, ez), closed_z);
         let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
-        let spec = ChannelSpec { groups, cutoff: 0.8 };
+        let spec = ChannelSpec { groups, cutoff: 0.8, radius_rule: None };
         let mut verlet = VerletList::new(skin).unwrap();
         if !sort {
             verlet = verlet.without_sorting();
@@ -167,9 +169,9 @@ proptest! {
         for x in p.positions_mut().iter_mut().step_by(2) {
             x.x += edge;
         }
-        let spec = ChannelSpec { groups, cutoff: 1.0 };
+        let spec = ChannelSpec { groups, cutoff: 1.0, radius_rule: None };
         let mut list = PairList::default();
-        CellList::new().build(p.positions(), p.species(), &domain, &spec, spec.cutoff, &mut list);
+        CellList::new().build(&p, &domain, &spec, spec.cutoff, &mut list);
         check_direct_rows(&list, &p, &domain, spec.cutoff)?;
     }
 }
@@ -205,7 +207,7 @@ fn the_list_is_the_same_for_any_thread_count() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut list = PairList::default();
-            CellList::new().build(p.positions(), p.species(), &domain, &spec, spec.cutoff, &mut list);
+            CellList::new().build(&p, &domain, &spec, spec.cutoff, &mut list);
             list
         })
     };
@@ -236,7 +238,7 @@ fn binning_in_parallel_pieces_gives_the_same_cells_and_lists() {
             let mut cells = CellList::new();
             [&between, &within].map(|spec| {
                 let mut list = PairList::default();
-                cells.build(p.positions(), p.species(), &domain, spec, spec.cutoff, &mut list);
+                cells.build(&p, &domain, spec, spec.cutoff, &mut list);
                 (list, cells.order().to_vec())
             })
         })
@@ -340,4 +342,55 @@ fn heap_bytes_cover_the_particle_arrays_and_the_pair_list() {
     let pairs = lists.pairs(channel).len();
     assert!(pairs > 10 * n, "{pairs} pairs for {n} particles");
     assert!(lists.heap_bytes() >= 4 * pairs + 24 * n, "{} bytes", lists.heap_bytes());
+}
+
+#[test]
+fn a_radius_rule_keeps_every_interacting_pair_and_drops_those_beyond_rule_and_skin() {
+    // Grains (species 1) of radii 0.2-1.2 among point particles: a solid-fluid rule (the grain's
+    // range grows with its radius) and a contact rule (the sum of the radii) within the grains.
+    let domain = Domain::periodic_cube(14.0).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(77);
+    let mut p = Particles::new(2).unwrap();
+    for k in 0..3000 {
+        let x = domain.lo() + Vec3::new(rng.random(), rng.random(), rng.random()) * domain.lengths();
+        let init = if k % 10 == 0 {
+            ParticleInit::new(Species(1), x).radius(0.2 + rng.random::<f64>())
+        } else {
+            ParticleInit::new(Species(0), x)
+        };
+        p.push(init).unwrap();
+    }
+    let (grains, fluid) = (SpeciesSet::of(&[Species(1)]), SpeciesSet::of(&[Species(0)]));
+    let skin = 0.3;
+    let solid_fluid = RadiusCutoff { slope: 1.249, offset: 0.369 };
+    let contact = RadiusCutoff { slope: 1.0, offset: 0.0 };
+    let largest = p.radii().iter().copied().fold(0.0, f64::max);
+    // The largest partner radius: the fluid's 0 between groups, the largest grain's within.
+    for (spec, rule, largest_partner) in [
+        (ChannelSpec::between(grains, fluid, solid_fluid.distance(largest, 0.0)), solid_fluid, 0.0),
+        (ChannelSpec::within(grains, contact.distance(largest, largest)), contact, largest),
+    ] {
+        let spec = spec.with_radius_rule(Some(rule));
+        let mut list = PairList::default();
+        CellList::new().build(&p, &domain, &spec, spec.cutoff + skin, &mut list);
+        let listed = list.canonical_pairs();
+        let distance =
+            |a: u32, b: u32| domain.minimum_image(p.positions()[a as usize] - p.positions()[b as usize]).length();
+        let rule_of = |a: u32, b: u32| rule.distance(p.radii()[a as usize], p.radii()[b as usize]);
+        // Every pair the rule lets interact is listed ...
+        let interacting: Vec<(u32, u32)> =
+            brute(&p, &domain, &spec).into_iter().filter(|&(a, b)| distance(a, b) < rule_of(a, b)).collect();
+        assert!(interacting.len() > 100, "{}", interacting.len());
+        assert!(interacting.iter().all(|pair| listed.binary_search(pair).is_ok()));
+        // ... and none beyond rule(its larger radius, the largest partner) + skin (between the
+        // groups, its own rule + skin), nor beyond cutoff + skin.
+        for &(a, b) in &listed {
+            let larger = p.radii()[a as usize].max(p.radii()[b as usize]);
+            assert!(distance(a, b) < rule.distance(larger, largest_partner) + skin);
+            assert!(distance(a, b) < spec.cutoff + skin);
+        }
+        // The small grains' rows are cut: fewer pairs than the cutoff alone would list.
+        let uncut = cells(&p, &domain, &ChannelSpec { radius_rule: None, cutoff: spec.cutoff + skin, ..spec });
+        assert!(listed.len() < uncut.len() * 3 / 4, "{} of {}", listed.len(), uncut.len());
+    }
 }

@@ -125,7 +125,7 @@ impl RadialDistribution {
     pub fn sample(&mut self, particles: &Particles, domain: &Domain) -> Result<(), CoreError> {
         let spec = ChannelSpec::within(SpeciesSet::ALL, self.r_max);
         spec.validate(domain)?;
-        self.cells.build(particles.positions(), particles.species(), domain, &spec, self.r_max, &mut self.list);
+        self.cells.build(particles, domain, &spec, self.r_max, &mut self.list);
         let x = particles.positions();
         let bins = self.counts.len();
         let scale = bins as f64 / self.r_max;

@@ -9,7 +9,8 @@
 
 use super::{ChannelSpec, Groups, PairList};
 use crate::domain::Domain;
-use crate::particles::Species;
+use crate::pair::RadiusCutoff;
+use crate::particles::{Particles, Species};
 use crate::sweep::DisjointWrites;
 use crate::Vec3;
 use rayon::prelude::*;
@@ -63,14 +64,33 @@ struct Search<'a> {
     spec: &'a ChannelSpec,
     species: &'a [Species],
     positions: &'a [Vec3],
+    radii: &'a [f64],
     domain: &'a Domain,
     reach: i32,
     half: bool,
     aliased: bool,
     ordered: bool,
     radius_squared: f64,
+    /// With the channel's radius rule: (the rule, the largest partner radius, the skin), which
+    /// bound each row's search radius by rule(row radius, largest partner) + skin.
+    row_bound: Option<(RadiusCutoff, f64, f64)>,
     /// Every binned particle's position lies inside the box (its binned copy is itself).
     members_inside: bool,
+}
+
+impl Search<'_> {
+    /// The squared search radius of row particle `i`: the channel's, or less under its radius
+    /// rule.
+    #[inline(always)]
+    fn row_radius_squared(&self, i: usize) -> f64 {
+        match self.row_bound {
+            Some((rule, largest_partner, skin)) => {
+                let bound = (rule.distance(self.radii[i], largest_partner) + skin).max(0.0);
+                (bound * bound).min(self.radius_squared)
+            }
+            None => self.radius_squared,
+        }
+    }
 }
 
 /// The partners of a piece of consecutive rows, with reusable buffers.
@@ -298,16 +318,19 @@ impl CellList {
     }
 
     /// Builds the list of pairs of `spec` closer than `radius` (the Verlet list passes
-    /// cutoff + skin). Positions may lie outside the periodic box: they are wrapped for binning.
+    /// cutoff + skin); under the channel's radius rule, a row lists only partners closer than
+    /// rule(its radius, the largest partner radius) + (radius − cutoff), which keeps every pair
+    /// of radii a, b closer than rule(a, b) + (radius − cutoff). Positions may lie outside the
+    /// periodic box: they are wrapped for binning.
     pub fn build(
         &mut self,
-        positions: &[Vec3],
-        species: &[Species],
+        particles: &Particles,
         domain: &Domain,
         spec: &ChannelSpec,
         radius: f64,
         out: &mut PairList,
     ) {
+        let (positions, species, radii) = (particles.positions(), particles.species(), particles.radii());
         let (reach, aliased) = (1, Self::aliased(domain, radius));
         let reuse = self.presorted
             && self.binned_cell == radius
@@ -341,10 +364,19 @@ impl CellList {
         }
         let within = matches!(spec.groups, Groups::Within(_));
         let half = within && !aliased;
+        // A rule that grows with the radii (slope ≥ 0) is largest at the largest partner.
+        let row_bound = spec.radius_rule.filter(|rule| rule.slope >= 0.0).map(|rule| {
+            let largest_partner = (species.par_iter().zip(radii).with_min_len(PIECE))
+                .filter(|(&s, _)| spec.in_second(s))
+                .map(|(_, &r)| r)
+                .reduce(|| 0.0, f64::max);
+            (rule, largest_partner, (radius - spec.cutoff).max(0.0))
+        });
         let search = Search {
             spec,
             species,
             positions,
+            radii,
             domain,
             reach,
             half,
@@ -352,6 +384,7 @@ impl CellList {
             // Without the half stencil, a within-group pair is seen from both sides: keep j > i.
             ordered: within && !half,
             radius_squared: radius * radius,
+            row_bound,
             members_inside,
         };
         // Rows are independent, so the list does not depend on how they are split: one piece on
@@ -415,7 +448,7 @@ impl CellList {
         rows: std::ops::Range<usize>,
         out: &mut Rows,
     ) {
-        let Search { spec, species, positions, domain, reach, half, radius_squared, members_inside, .. } = *search;
+        let Search { spec, species, positions, domain, reach, half, members_inside, .. } = *search;
         let binned_positions: &[Vec3] = if IN_ORDER { positions } else { &self.member_positions };
         let Rows { partners, len: _, ends, direct: direct_words, strips, spans } = out;
         ends.clear();
@@ -471,6 +504,7 @@ impl CellList {
                     cached_cell = cell;
                 }
                 let direct = spans_direct && (IN_ORDER || (members_inside && xi == positions[i]));
+                let row_radius_squared = search.row_radius_squared(i);
                 let needed = len + candidates_per_row;
                 if partners.len() < needed {
                     // Grow by a quarter, not double: the array is the largest of the list (4
@@ -490,7 +524,7 @@ impl CellList {
                     let candidates = Candidates {
                         positions: &binned_positions[first..span.last],
                         origin: xi - span.shift,
-                        radius_squared,
+                        radius_squared: row_radius_squared,
                         row: i as u32,
                     };
                     let out = &mut partners[len..len + count];

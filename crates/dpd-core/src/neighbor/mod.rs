@@ -21,6 +21,7 @@ pub use verlet::VerletList;
 
 use crate::domain::Domain;
 use crate::error::{require_positive, CoreError, Result};
+use crate::pair::RadiusCutoff;
 use crate::particles::{Particles, Species};
 
 /// A set of species, as a bit mask (species indices below 64).
@@ -71,17 +72,27 @@ pub struct ChannelSpec {
     /// The largest interaction distance the field needs (the structure may hand out pairs
     /// farther apart, up to cutoff + skin; the field checks its own cutoff).
     pub cutoff: f64,
+    /// A pair of radii a, b interacts only closer than `rule.distance(a, b)` (as well as below
+    /// `cutoff`): the structure may then leave out pairs beyond that distance + skin, so the
+    /// small grains of a polydisperse set do not list partners out to the largest grains' range.
+    /// None: `cutoff` alone.
+    pub radius_rule: Option<RadiusCutoff>,
 }
 
 impl ChannelSpec {
     /// Pairs within one group.
     pub fn within(set: SpeciesSet, cutoff: f64) -> Self {
-        Self { groups: Groups::Within(set), cutoff }
+        Self { groups: Groups::Within(set), cutoff, radius_rule: None }
     }
 
     /// Pairs between two disjoint groups.
     pub fn between(a: SpeciesSet, b: SpeciesSet, cutoff: f64) -> Self {
-        Self { groups: Groups::Between(a, b), cutoff }
+        Self { groups: Groups::Between(a, b), cutoff, radius_rule: None }
+    }
+
+    /// The same channel with pairs interacting only closer than `rule.distance(a, b)`.
+    pub fn with_radius_rule(self, rule: Option<RadiusCutoff>) -> Self {
+        Self { radius_rule: rule, ..self }
     }
 
     /// Checks the cutoff and, for cross-group channels, that the groups are disjoint.
@@ -137,7 +148,7 @@ pub trait Neighbor: Send {
     fn update(&mut self, particles: &mut Particles, domain: &Domain) -> Result<UpdateReport>;
 
     /// The current pairs of a channel. Pairs farther apart than the channel cutoff may be
-    /// included; every pair closer than it is.
+    /// included; every pair closer than it (and than its radius rule, if it has one) is.
     fn pairs(&self, channel: ChannelId) -> &PairList;
 
     /// When the last update re-sorted particles: `new_to_old[k]` is the old index of the particle

@@ -88,7 +88,7 @@ impl VerletList {
             }
         }
         for (spec, list) in &mut self.channels {
-            self.cells.build(particles.positions(), particles.species(), domain, spec, spec.cutoff + self.skin, list);
+            self.cells.build(particles, domain, spec, spec.cutoff + self.skin, list);
         }
         // The reference positions serve the displacement check; with no skin every update
         // rebuilds and they are not needed.
