@@ -1,6 +1,7 @@
 //! Polydisperse neighbour search: the DEM channel's cutoff is the largest sum of radii (plus the
 //! lookahead), and the Verlet lists find every touching pair of grains with diameters 4 to 9
-//! mixed, exactly as the brute-force search does, in periodic and closed boxes.
+//! mixed, exactly as the brute-force search does, in periodic and closed boxes (listing each
+//! row only out to its own contact range plus the skin).
 
 use dpdem::core::{
     Boundary, BruteForce, ChannelId, Domain, ForceField, Neighbor, PairField, ParticleInit, Particles, Species, Vec3,
@@ -78,9 +79,15 @@ proptest! {
             prop_assert!(by_verlet.binary_search(pair).is_ok(), "touching pair {pair:?} missing from the Verlet list");
             prop_assert!(by_brute.binary_search(pair).is_ok(), "touching pair {pair:?} missing from the brute-force list");
         }
-        // The Verlet list is the brute-force list plus pairs within the skin.
-        for pair in &by_brute {
-            prop_assert!(by_verlet.binary_search(pair).is_ok(), "{pair:?} within the cutoff but not listed");
+        // The Verlet list holds every brute-force pair within the contact rule (r_a + r_b plus
+        // the lookahead) and the skin: the rows of small grains stop there, not at the cutoff.
+        let within_rule_and_skin = |&(a, b): &(u32, u32)| {
+            let (i, j) = (p.index_of(a).unwrap(), p.index_of(b).unwrap());
+            let d = domain.minimum_image(p.positions()[i] - p.positions()[j]).length();
+            d < p.radii()[i] + p.radii()[j] + 0.05 + 0.5
+        };
+        for pair in by_brute.iter().filter(|pair| within_rule_and_skin(pair)) {
+            prop_assert!(by_verlet.binary_search(pair).is_ok(), "{pair:?} within the rule and skin but not listed");
         }
     }
 }
