@@ -4,11 +4,14 @@
 //! row only out to its own contact range plus the skin).
 
 use dpdem::core::{
-    Boundary, BruteForce, ChannelId, Domain, ForceField, Neighbor, PairField, ParticleInit, Particles, Species, Vec3,
-    VerletList,
+    Boundary, BruteForce, ChannelId, Domain, ForceField, Neighbor, PairField, PairKernel, ParticleInit, Particles,
+    Species, Vec3, VerletList,
 };
 use dpdem::dem::{ContactLaw, DemKernel};
 use proptest::prelude::*;
+
+/// The Verlet lists' skin.
+const SKIN: f64 = 0.5;
 
 fn kernel() -> DemKernel {
     DemKernel::new(2)
@@ -74,17 +77,18 @@ proptest! {
         }
         let expected = touching(&p, &domain);
         let by_brute = listed(&mut BruteForce::new(), &mut p.clone(), &domain);
-        let by_verlet = listed(&mut VerletList::new(0.5).unwrap(), &mut p.clone(), &domain);
+        let by_verlet = listed(&mut VerletList::new(SKIN).unwrap(), &mut p.clone(), &domain);
         for pair in &expected {
             prop_assert!(by_verlet.binary_search(pair).is_ok(), "touching pair {pair:?} missing from the Verlet list");
             prop_assert!(by_brute.binary_search(pair).is_ok(), "touching pair {pair:?} missing from the brute-force list");
         }
         // The Verlet list holds every brute-force pair within the contact rule (r_a + r_b plus
         // the lookahead) and the skin: the rows of small grains stop there, not at the cutoff.
+        let rule = kernel().radius_cutoff().unwrap();
         let within_rule_and_skin = |&(a, b): &(u32, u32)| {
             let (i, j) = (p.index_of(a).unwrap(), p.index_of(b).unwrap());
             let d = domain.minimum_image(p.positions()[i] - p.positions()[j]).length();
-            d < p.radii()[i] + p.radii()[j] + 0.05 + 0.5
+            d < rule.distance(p.radii()[i], p.radii()[j]) + SKIN
         };
         for pair in by_brute.iter().filter(|pair| within_rule_and_skin(pair)) {
             prop_assert!(by_verlet.binary_search(pair).is_ok(), "{pair:?} within the rule and skin but not listed");

@@ -812,7 +812,7 @@ mod tests {
         };
         let mut grains = Particles::new(scenario.solids.len() as u16 + 2).unwrap();
         // A grain resting on the floor with a second one balanced off-centre on its top: the
-        // second rolls off and on along the floor, where nothing in the law can stop it.
+        // second rolls off it and then along the floor, where nothing in the law can stop it.
         let (x, y) = (0.3 * domain.lengths().x, 0.5 * domain.lengths().y);
         grains.push(grain(x, y, r)).unwrap();
         let tilt: f64 = 0.3;
