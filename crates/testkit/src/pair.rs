@@ -297,15 +297,20 @@ pub fn cutoff<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -> R
 
 /// F = −∇U: at rest (no relative velocity or spin; history copied for each evaluation) the force
 /// matches the central finite-difference gradient of the reported energy, step 10⁻⁶ |r|, within
-/// 10⁻⁵ of |F| + |U|/|r|. Only for laws without noise.
+/// 10⁻⁵ of |F| + |U|/|r|. Only for laws without noise. A pair within two steps of the
+/// [`effective_cutoff`] passes untested: there the stencil straddles the cutoff, where U″ may
+/// jump, and the difference measures that jump, not the law ([`cutoff`] covers that shell).
 pub fn potential<K: PairKernel>(kernel: &K, pair: &Pair, history: &K::History) -> Result<(), Violation> {
+    let h = 1e-6 * pair.dist;
+    if effective_cutoff(kernel, pair).is_some_and(|reach| (pair.dist - reach).abs() <= 2.0 * h) {
+        return Ok(());
+    }
     let still = at_rest(pair);
     let energy_at = |r: Vec3| {
         let p = Pair { r, dist: r.length(), ..still };
         evaluate(kernel, &p, history).energy
     };
     let res = evaluate(kernel, &still, history);
-    let h = 1e-6 * pair.dist;
     let gradient = Vec3::new(
         energy_at(still.r + h * Vec3::X) - energy_at(still.r - h * Vec3::X),
         energy_at(still.r + h * Vec3::Y) - energy_at(still.r - h * Vec3::Y),

@@ -226,6 +226,23 @@ fn an_energy_that_does_not_match_the_force_is_caught_by_the_gradient() {
     caught(|f| checks::potential(&stepped(Law::quiet(f)), &moving(), &()), Fault::WrongEnergy, "F = -dU/dr", "∇U");
 }
 
+/// The pair at rest at `dist` from each other along x.
+fn at_rest_along_x(dist: f64) -> Pair {
+    Pair { r: dist * Vec3::X, dist, ..at_rest() }
+}
+
+#[test]
+fn the_gradient_check_leaves_out_only_the_shell_its_stencil_straddles() {
+    // Found by the property test: 5.3e-7 beyond the cutoff the force and energy are zero, but
+    // the difference's inner point lies inside, where U is 2.7e-12; the stencil saw the kink.
+    let straddling = at_rest_along_x(1.000_000_534_556_391_8);
+    checks::potential(&stepped(Law::quiet(Fault::None)), &straddling, &()).unwrap();
+    // Ten steps inside the cutoff the wrong energy is still caught.
+    let inside = at_rest_along_x(1.0 - 1e-5);
+    let v = checks::potential(&stepped(Law::quiet(Fault::WrongEnergy)), &inside, &()).unwrap_err();
+    assert_eq!(v.check, "F = -dU/dr", "{v}");
+}
+
 #[test]
 fn a_torque_without_a_lever_arm_breaks_angular_momentum() {
     caught(
