@@ -7,6 +7,7 @@
 //! volume) were measured slower for the DPD fluid: at ρ = 3 they hold about one particle, and
 //! the per-strip work outweighs the candidates saved (docs/performance.md).
 
+use super::candidate_filter;
 use super::{ChannelSpec, Groups, PairList};
 use crate::domain::Domain;
 use crate::pair::RadiusCutoff;
@@ -135,6 +136,7 @@ fn join_pieces(pieces: &[Rows], partners: &mut [u32], ends: &mut [u32], base: u3
 }
 
 /// The particles of one strip, tested against one row particle.
+#[derive(Clone, Copy)]
 struct Candidates<'a> {
     /// Their (binned) positions.
     positions: &'a [Vec3],
@@ -170,7 +172,38 @@ impl Candidates<'_> {
         }
         len
     }
+
+    /// [`Candidates::compact`] for candidates stored at consecutive indices from `first`; with
+    /// `VECTOR`, which only a caller compiled for AVX2 may set, groups of four go through
+    /// [`candidate_filter`]'s vector filter (the same indices in the same order).
+    /// `readable` continues the strip's positions to the end of the array; the vector filter
+    /// may read that far and write up to [`VECTOR_SLACK`] slots of `out` past the strip.
+    #[inline(always)]
+    fn compact_run<const ALIASED: bool, const ORDERED: bool, const VECTOR: bool>(
+        &self,
+        readable: &[Vec3],
+        first: u32,
+        domain: &Domain,
+        out: &mut [u32],
+    ) -> usize {
+        let count = self.positions.len();
+        let (mut consumed, mut kept) = (0, 0);
+        #[cfg(target_arch = "x86_64")]
+        if VECTOR && !ALIASED && !ORDERED {
+            // SAFETY: VECTOR is set only where the CPU has AVX2 (see CellList::build_rows).
+            (consumed, kept) = unsafe {
+                candidate_filter::within_radius_in_fours(readable, count, self.origin, self.radius_squared, first, out)
+            };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = readable;
+        let rest = Candidates { positions: &self.positions[consumed..], ..*self };
+        kept + rest.compact::<ALIASED, ORDERED>(first + consumed as u32.., domain, &mut out[kept..count])
+    }
 }
+
+/// Spare partner slots past a row's candidates, for the vector filter's last group.
+const VECTOR_SLACK: usize = 3;
 
 const NOT_BINNED: u32 = u32::MAX;
 
@@ -427,22 +460,38 @@ impl CellList {
     /// Finds the partners of rows `rows` into `out` (row ends relative to the piece).
     fn build_rows(&self, search: &Search<'_>, rows: std::ops::Range<usize>, out: &mut Rows) {
         match (self.in_order, search.aliased, search.ordered) {
-            (true, false, false) => self.build_rows_with::<true, false, false>(search, rows, out),
-            (true, false, true) => self.build_rows_with::<true, false, true>(search, rows, out),
-            (true, true, false) => self.build_rows_with::<true, true, false>(search, rows, out),
-            (true, true, true) => self.build_rows_with::<true, true, true>(search, rows, out),
-            (false, false, false) => self.build_rows_with::<false, false, false>(search, rows, out),
-            (false, false, true) => self.build_rows_with::<false, false, true>(search, rows, out),
-            (false, true, false) => self.build_rows_with::<false, true, false>(search, rows, out),
-            (false, true, true) => self.build_rows_with::<false, true, true>(search, rows, out),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX2.
+            (true, false, false) if candidate_filter::available() => unsafe { self.build_rows_avx2(search, rows, out) },
+            (true, false, false) => self.build_rows_with::<true, false, false, false>(search, rows, out),
+            (true, false, true) => self.build_rows_with::<true, false, true, false>(search, rows, out),
+            (true, true, false) => self.build_rows_with::<true, true, false, false>(search, rows, out),
+            (true, true, true) => self.build_rows_with::<true, true, true, false>(search, rows, out),
+            (false, false, false) => self.build_rows_with::<false, false, false, false>(search, rows, out),
+            (false, false, true) => self.build_rows_with::<false, false, true, false>(search, rows, out),
+            (false, true, false) => self.build_rows_with::<false, true, false, false>(search, rows, out),
+            (false, true, true) => self.build_rows_with::<false, true, true, false>(search, rows, out),
         }
+    }
+
+    /// [`CellList::build_rows`] in its commonest form (particles in place, no aliasing, no order
+    /// test), compiled for AVX2 so that the candidates are filtered four at a time.
+    ///
+    /// # Safety
+    /// The CPU supports AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt")]
+    unsafe fn build_rows_avx2(&self, search: &Search<'_>, rows: std::ops::Range<usize>, out: &mut Rows) {
+        self.build_rows_with::<true, false, false, true>(search, rows, out)
     }
 
     /// [`CellList::build_rows`] for particles scanned in place (`IN_ORDER`: slot k holds
     /// particle k, inside the box) or from binned copies, with aliased stencil offsets
     /// (`ALIASED`: separations by the minimum image) or not, keeping only partners above the row
-    /// (`ORDERED`) or all.
-    fn build_rows_with<const IN_ORDER: bool, const ALIASED: bool, const ORDERED: bool>(
+    /// (`ORDERED`) or all; `VECTOR` (set only on CPUs with AVX2, by a caller compiled for it)
+    /// filters runs of in-place candidates four at a time.
+    #[inline(always)]
+    fn build_rows_with<const IN_ORDER: bool, const ALIASED: bool, const ORDERED: bool, const VECTOR: bool>(
         &self,
         search: &Search<'_>,
         rows: std::ops::Range<usize>,
@@ -505,7 +554,7 @@ impl CellList {
                 }
                 let direct = spans_direct && (IN_ORDER || (members_inside && xi == positions[i]));
                 let row_radius_squared = search.row_radius_squared(i);
-                let needed = len + candidates_per_row;
+                let needed = len + candidates_per_row + VECTOR_SLACK;
                 if partners.len() < needed {
                     // Grow by a quarter, not double: the array is the largest of the list (4
                     // bytes a pair) and is reused at every rebuild.
@@ -527,9 +576,14 @@ impl CellList {
                         radius_squared: row_radius_squared,
                         row: i as u32,
                     };
-                    let out = &mut partners[len..len + count];
+                    let out = &mut partners[len..len + count + VECTOR_SLACK];
                     len += if IN_ORDER {
-                        candidates.compact::<ALIASED, ORDERED>(first as u32.., domain, out)
+                        candidates.compact_run::<ALIASED, ORDERED, VECTOR>(
+                            &binned_positions[first..],
+                            first as u32,
+                            domain,
+                            out,
+                        )
                     } else {
                         candidates.compact::<ALIASED, ORDERED>(
                             self.members[first..span.last].iter().copied(),

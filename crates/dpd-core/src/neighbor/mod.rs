@@ -10,6 +10,7 @@
 //! the reference the tests compare against).
 
 mod brute;
+mod candidate_filter;
 mod cells;
 mod list;
 mod verlet;
