@@ -71,13 +71,20 @@ impl PairNoise {
                 let u = (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
                 SQRT3 * (2.0 * u - 1.0)
             }
-            NoiseDistribution::Gaussian => {
-                let u1 = ((h >> 32) as f64 + 1.0) * (1.0 / 4_294_967_296.0); // (0, 1]
-                let u2 = (h & 0xffff_ffff) as f64 * (1.0 / 4_294_967_296.0); // [0, 1)
-                (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-            }
+            NoiseDistribution::Gaussian => box_muller(h),
         }
     }
+}
+
+/// The standard normal variate of hash `h` by the Box-Muller transform of its two 32-bit halves.
+/// Out of line: its calls (ln, cos) would make a pair loop that inlines [`PairNoise::theta`]
+/// keep its values on the stack around them even where the uniform variate is drawn.
+#[cold]
+#[inline(never)]
+fn box_muller(h: u64) -> f64 {
+    let u1 = ((h >> 32) as f64 + 1.0) * (1.0 / 4_294_967_296.0); // (0, 1]
+    let u2 = (h & 0xffff_ffff) as f64 * (1.0 / 4_294_967_296.0); // [0, 1)
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 const SQRT3: f64 = 1.732_050_807_568_877_2;

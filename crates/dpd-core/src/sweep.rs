@@ -332,7 +332,7 @@ impl<K: PairKernel> Sweep<'_, K> {
         // SAFETY: forwarded from the caller.
         unsafe {
             self.forces.update(i, |f| *f += force);
-            if self.with_torque {
+            if !K::CENTRAL && self.with_torque {
                 self.torques.update(i, |t| *t += torque);
             }
         }
@@ -420,7 +420,7 @@ impl<K: PairKernel> Sweep<'_, K> {
         // the block's history array belong to row i of this block (the caller's contract).
         unsafe {
             self.forces.update(j, |f| *f -= res.force);
-            if self.with_torque {
+            if !K::CENTRAL && self.with_torque {
                 sums.torque += res.torque_i;
                 self.torques.update(j, |t| *t += res.torque_j);
             }
