@@ -12,6 +12,11 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Random particles of three species; some sit exactly on the lower faces, some just below the upper ones.
 fn random_particles(domain: &Domain, n: usize, seed: u64) -> Particles {
+    random_particles_of(domain, n, seed, |k| k % 3)
+}
+
+/// [`random_particles`] with particle k of species `species(k)` (below 3).
+fn random_particles_of(domain: &Domain, n: usize, seed: u64, species: impl Fn(usize) -> usize) -> Particles {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut p = Particles::new(3).unwrap();
     let (lo, len) = (domain.lo(), domain.lengths());
@@ -23,7 +28,7 @@ fn random_particles(domain: &Domain, n: usize, seed: u64) -> Particles {
             2 => u.z = 0.0,
             _ => {}
         }
-        p.push(ParticleInit::new(Species((k % 3) as u16), lo + u * len)).unwrap();
+        p.push(ParticleInit::new(Species(species(k) as u16), lo + u * len)).unwrap();
     }
     p
 }
@@ -262,6 +267,36 @@ fn small_periodic_boxes_use_the_full_stencil_correctly() {
             let spec = ChannelSpec::within(SpeciesSet::ALL, cutoff);
             assert_eq!(cells(&p, &domain, &spec), brute(&p, &domain, &spec), "edges {edges}");
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// A fluid channel whose particles are nearly all (one solid in 16 or 40 here): the Verlet
+    /// list builds it on the re-sort's grid of every particle and drops the solids from each
+    /// row, even when a coarser channel was added first. The list is pair for pair, in order,
+    /// the one a fresh build over the fluid's own cells gives, and holds no solid.
+    #[test]
+    fn a_fluid_channel_among_few_solids_is_built_on_the_resort_grid(edge in 5.5..9.0f64, skin in 0.0..0.5f64,
+                                                                   one_in in prop_oneof![Just(16usize), Just(40)],
+                                                                   seed in any::<u64>()) {
+        let domain = Domain::periodic_cube(edge).unwrap();
+        let n = (3.0 * domain.volume()) as usize;
+        let mut p = random_particles_of(&domain, n, seed, |k| usize::from(k % one_in == 5));
+        let (fluid, solid) = (SpeciesSet::of(&[Species(0)]), SpeciesSet::of(&[Species(1)]));
+        let fluid_spec = ChannelSpec::within(fluid, 1.0);
+        let mut verlet = VerletList::new(skin).unwrap();
+        verlet.add_channel(ChannelSpec::between(solid, fluid, 2.2), &domain).unwrap();
+        let ff = verlet.add_channel(fluid_spec, &domain).unwrap();
+        verlet.update(&mut p, &domain).unwrap();
+        let listed: Vec<(u32, u32)> = verlet.pairs(ff).iter().collect();
+        let mut fresh = PairList::default();
+        CellList::new().build(&p, &domain, &fluid_spec, 1.0 + skin, &mut fresh);
+        prop_assert_eq!(&listed, &fresh.iter().collect::<Vec<_>>());
+        prop_assert!(listed.iter().all(|&(a, b)| p.species()[a as usize] == Species(0) && p.species()[b as usize] == Species(0)));
+        let wide = ChannelSpec::within(fluid, 1.0 + skin);
+        prop_assert_eq!(verlet.pairs(ff).canonical_pairs(), brute(&p, &domain, &wide));
     }
 }
 

@@ -77,6 +77,9 @@ struct Search<'a> {
     row_bound: Option<(RadiusCutoff, f64, f64)>,
     /// Every binned particle's position lies inside the box (its binned copy is itself).
     members_inside: bool,
+    /// Particles that are not the channel's partners are binned too (the re-sort's grid
+    /// reused): each row drops them from its partners.
+    filter_partners: bool,
 }
 
 impl Search<'_> {
@@ -201,6 +204,10 @@ impl Candidates<'_> {
         kept + rest.compact::<ALIASED, ORDERED>(first + consumed as u32.., domain, &mut out[kept..count])
     }
 }
+
+/// A channel reuses the re-sort's grid of every particle when at most one particle in this many
+/// is not its partner.
+const MAY_FILTER_ONE_IN: usize = 8;
 
 /// Spare partner slots past a row's candidates, for the vector filter's last group.
 const VECTOR_SLACK: usize = 3;
@@ -365,17 +372,22 @@ impl CellList {
     ) {
         let (positions, species, radii) = (particles.positions(), particles.species(), particles.radii());
         let (reach, aliased) = (1, Self::aliased(domain, radius));
+        // The re-sort's grid (every particle binned) serves a channel that takes nearly every
+        // particle as a partner too: the few others are dropped from each row's partners
+        // (`filter_partners`), which costs less than binning the channel's own copies.
+        let n = positions.len();
+        let partner_count = species.par_iter().with_min_len(16 * 1024).filter(|&&s| spec.in_second(s)).count();
         let reuse = self.presorted
             && self.binned_cell == radius
-            && self.members.len() == positions.len()
-            && species.par_iter().with_min_len(16 * 1024).all(|&s| spec.in_second(s));
+            && self.members.len() == n
+            && partner_count >= n - n / MAY_FILTER_ONE_IN;
+        let filter_partners = reuse && partner_count < n;
         if !reuse {
             self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
         }
         self.presorted = false;
         // Particles already stored cell by cell and inside the box (as the Verlet list leaves
         // them after its re-sort) are scanned in place; otherwise from binned copies.
-        let n = positions.len();
         self.in_order = self.members.len() == n
             && (reuse
                 || self
@@ -419,6 +431,7 @@ impl CellList {
             radius_squared: radius * radius,
             row_bound,
             members_inside,
+            filter_partners,
         };
         // Rows are independent, so the list does not depend on how they are split: one piece on
         // one thread (straight into the output), several pieces in parallel otherwise.
@@ -562,6 +575,7 @@ impl CellList {
                     partners.reserve_exact(target - partners.len());
                     partners.resize(target, 0);
                 }
+                let row_start = len;
                 for span in spans.iter() {
                     // The row's own strip starts just after the row particle's slot.
                     let first = match (span.after_self, IN_ORDER) {
@@ -591,6 +605,16 @@ impl CellList {
                             out,
                         )
                     };
+                }
+                if search.filter_partners {
+                    // Branch-free, like the candidates' compaction.
+                    let mut kept = row_start;
+                    for k in row_start..len {
+                        let j = partners[k];
+                        partners[kept] = j;
+                        kept += spec.in_second(species[j as usize]) as usize;
+                    }
+                    len = kept;
                 }
                 word |= (direct as u64) << (ends.len() % 64);
             }

@@ -78,16 +78,21 @@ impl VerletList {
 
     fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {
         particles.wrap_into(domain)?;
-        if self.sort {
-            if let Some(finest) = self.channels.iter().map(|(s, _)| s.cutoff).reduce(f64::min) {
-                let cell = CellList::cell_size(domain, finest + self.skin);
-                self.cells.bin(particles.positions(), domain, cell, |_| true);
-                self.cells.take_order_for_sorting(&mut self.permutation);
-                particles.permute(&self.permutation);
-                self.reordered = true;
-            }
+        // The channel of the finest cutoff is built first: its build can reuse the binning of
+        // the re-sort's grid, which the next build replaces. (Each list is independent of the
+        // order the channels are built in.)
+        let finest = self.channels.iter().enumerate().min_by(|(_, a), (_, b)| a.0.cutoff.total_cmp(&b.0.cutoff));
+        let first = finest.map_or(0, |(k, _)| k);
+        if let (true, Some((_, (spec, _)))) = (self.sort, finest) {
+            let cell = CellList::cell_size(domain, spec.cutoff + self.skin);
+            self.cells.bin(particles.positions(), domain, cell, |_| true);
+            self.cells.take_order_for_sorting(&mut self.permutation);
+            particles.permute(&self.permutation);
+            self.reordered = true;
         }
-        for (spec, list) in &mut self.channels {
+        let order = std::iter::once(first).chain((0..self.channels.len()).filter(|&k| k != first));
+        for k in order.take(self.channels.len()) {
+            let (spec, list) = &mut self.channels[k];
             self.cells.build(particles, domain, spec, spec.cutoff + self.skin, list);
         }
         // The reference positions serve the displacement check; with no skin every update
