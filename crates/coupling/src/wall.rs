@@ -13,6 +13,7 @@
 //! the push the missing fluid beyond the face would have given, so the density stays close to
 //! the bulk value up to the wall (measured in docs/validation.md).
 
+use dpd_core::body::add_per_particle;
 use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
 use dpd_core::{Accumulators, Channels, ForceField, ParticleView, SpeciesSet, StepContext};
 
@@ -77,16 +78,16 @@ impl ForceField for FluidWall {
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
         let (lo, hi) = (ctx.domain.lo()[self.axis], ctx.domain.hi()[self.axis]);
-        for i in 0..p.len() {
+        out.energy += add_per_particle(&mut out.force[..p.len()], |i, f| {
             if !self.species.contains(p.species[i]) {
-                continue;
+                return 0.0;
             }
             let x = p.positions[i][self.axis];
             let (up, e_up) = self.force_and_energy(x - lo);
             let (down, e_down) = self.force_and_energy(hi - x);
-            out.force[i][self.axis] += up - down;
-            out.energy += e_up + e_down;
-        }
+            f[self.axis] += up - down;
+            e_up + e_down
+        });
         Ok(())
     }
 }
