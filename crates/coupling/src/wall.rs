@@ -15,7 +15,7 @@
 
 use dpd_core::body::add_per_particle;
 use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
-use dpd_core::{Accumulators, Channels, ForceField, ParticleView, SpeciesSet, StepContext};
+use dpd_core::{Accumulators, Channels, ForceField, ParticleView, SpeciesSet, StepContext, Vec3};
 
 /// The mean-field wall force at both faces of one closed axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,15 +78,17 @@ impl ForceField for FluidWall {
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
         let (lo, hi) = (ctx.domain.lo()[self.axis], ctx.domain.hi()[self.axis]);
-        out.energy += add_per_particle(&mut out.force[..p.len()], |i, f| {
-            if !self.species.contains(p.species[i]) {
-                return 0.0;
-            }
+        let mut along = Vec3::ZERO;
+        along[self.axis] = 1.0;
+        out.energy += add_per_particle(&mut out.force[..p.len()], |i| {
             let x = p.positions[i][self.axis];
+            // Only particles within a cutoff of a face feel the walls.
+            if !self.species.contains(p.species[i]) || (x - lo >= self.cutoff && hi - x >= self.cutoff) {
+                return None;
+            }
             let (up, e_up) = self.force_and_energy(x - lo);
             let (down, e_down) = self.force_and_energy(hi - x);
-            f[self.axis] += up - down;
-            e_up + e_down
+            Some(((up - down) * along, e_up + e_down))
         });
         Ok(())
     }

@@ -9,25 +9,29 @@ use crate::Vec3;
 use rayon::prelude::*;
 
 /// Adds a force that depends on each particle alone (a body force, a wall's mean field) to
-/// `force`, in parallel, and returns its energy: `add(i, f)` adds particle i's force to `f` and
-/// returns its energy. The particles are split into fixed pieces, set by their count alone, and
-/// the pieces' energies are summed in order, so forces and energy do not depend on the number of
-/// threads.
+/// `force`, in parallel, and returns its energy: `add(i)` gives particle i's force and energy,
+/// or `None` where it feels none (then neither is added: a field acting on a few particles, or
+/// near a face, costs little elsewhere). The particles are split into fixed pieces, set by their
+/// count alone, and the pieces' energies are summed in order, so forces and energy do not depend
+/// on the number of threads.
 ///
 /// ```
 /// use dpd_core::{body::add_per_particle, Vec3};
 /// let mut force = vec![Vec3::ZERO; 10_000];
 /// // A unit push along x on the even particles, with energy 1 each.
-/// let energy = add_per_particle(&mut force, |i, f| if i % 2 == 0 { f.x += 1.0; 1.0 } else { 0.0 });
+/// let energy = add_per_particle(&mut force, |i| (i % 2 == 0).then_some((Vec3::X, 1.0)));
 /// assert_eq!((energy, force[2].x, force[3].x), (5_000.0, 1.0, 0.0));
 /// ```
-pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize, &mut Vec3) -> f64 + Sync) -> f64 {
+pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize) -> Option<(Vec3, f64)> + Sync) -> f64 {
     const PIECES: usize = 64;
     let piece = force.len().div_ceil(PIECES).max(4096);
     let mut energies = [0.0f64; PIECES];
     force.par_chunks_mut(piece).zip(energies.par_iter_mut()).enumerate().for_each(|(k, (forces, energy))| {
         for (i, f) in (k * piece..).zip(forces.iter_mut()) {
-            *energy += add(i, f);
+            if let Some((push, e)) = add(i) {
+                *f += push;
+                *energy += e;
+            }
         }
     });
     energies.iter().sum()
@@ -102,13 +106,11 @@ impl ForceField for Gravity {
         _channels: Channels<'_>,
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
-        out.energy += add_per_particle(&mut out.force[..p.len()], |i, f| {
-            if !self.species.contains(p.species[i]) {
-                return 0.0;
-            }
-            let weight = self.weight(p.masses[i], p.radii[i]);
-            *f += weight;
-            -weight.dot(p.positions[i])
+        out.energy += add_per_particle(&mut out.force[..p.len()], |i| {
+            self.species.contains(p.species[i]).then(|| {
+                let weight = self.weight(p.masses[i], p.radii[i]);
+                (weight, -weight.dot(p.positions[i]))
+            })
         });
         Ok(())
     }
@@ -229,17 +231,16 @@ mod tests {
     use crate::{ParticleInit, Particles, Species};
 
     /// The same forces and the same energy, to the bit, on one thread and on two, for a count
-    /// that splits into uneven pieces; every particle visited once.
+    /// that splits into uneven pieces; every particle visited once, those without a force left alone.
     #[test]
     fn per_particle_forces_do_not_depend_on_the_thread_count() {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let mut force = vec![Vec3::ZERO; 300_001];
             let energy = pool.install(|| {
-                add_per_particle(&mut force, |i, f| {
+                add_per_particle(&mut force, |i| {
                     let x = (i as f64 * 0.618_033_988_749).fract();
-                    f.z -= x;
-                    1.0 / (1.0 + x)
+                    (i % 7 != 3).then_some((Vec3::new(0.0, 0.0, -x), 1.0 / (1.0 + x)))
                 })
             });
             (energy, force)
@@ -247,7 +248,8 @@ mod tests {
         let (one, two) = (run(1), run(2));
         assert_eq!(one.0.to_bits(), two.0.to_bits());
         assert_eq!(one.1, two.1);
-        assert!(one.1.iter().enumerate().all(|(i, f)| f.z == -(i as f64 * 0.618_033_988_749).fract()));
+        let expected = |i: usize| if i % 7 == 3 { 0.0 } else { -(i as f64 * 0.618_033_988_749).fract() };
+        assert!(one.1.iter().enumerate().all(|(i, f)| f.z == expected(i)));
     }
 
     #[test]

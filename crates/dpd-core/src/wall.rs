@@ -10,7 +10,6 @@ use crate::history::{HistoryEntry, IdHistory};
 use crate::pair::{Pair, PairKernel, Site};
 use crate::particles::{ParticleView, Particles, Species};
 use crate::Vec3;
-use rayon::prelude::*;
 
 /// The largest overlap with a wall a particle may start with, as a fraction of its diameter.
 pub const INITIAL_OVERLAP: f64 = 0.01;
@@ -223,11 +222,8 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
         // wall visits only those.
         let cutoffs = &self.cutoffs;
         self.touching.clear();
-        self.touching.par_extend(
-            (0..p.len())
-                .into_par_iter()
-                .with_min_len(4096)
-                .filter_map(|i| cutoffs.get(p.species[i].index()).copied().flatten().map(|c| (i as u32, c))),
+        self.touching.extend(
+            (0..p.len()).filter_map(|i| cutoffs.get(p.species[i].index()).copied().flatten().map(|c| (i as u32, c))),
         );
         let touching = &self.touching;
         for w in 0..self.planes.len() {
