@@ -376,12 +376,11 @@ impl CellList {
         // particle as a partner too: the few others are dropped from each row's partners
         // (`filter_partners`), which costs less than binning the channel's own copies.
         let n = positions.len();
-        let partner_count = species.par_iter().with_min_len(16 * 1024).filter(|&&s| spec.in_second(s)).count();
-        let reuse = self.presorted
-            && self.binned_cell == radius
-            && self.members.len() == n
-            && partner_count >= n - n / MAY_FILTER_ONE_IN;
-        let filter_partners = reuse && partner_count < n;
+        // Counted only where the grid could serve: other builds bin the partners anyway.
+        let partner_count = (self.presorted && self.binned_cell == radius && self.members.len() == n)
+            .then(|| species.par_iter().with_min_len(16 * 1024).filter(|&&s| spec.in_second(s)).count());
+        let reuse = partner_count.is_some_and(|count| count >= n - n / MAY_FILTER_ONE_IN);
+        let filter_partners = reuse && partner_count != Some(n);
         if !reuse {
             self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
         }

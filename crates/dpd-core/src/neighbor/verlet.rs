@@ -82,7 +82,7 @@ impl VerletList {
         // the re-sort's grid, which the next build replaces. (Each list is independent of the
         // order the channels are built in.)
         let finest = self.channels.iter().enumerate().min_by(|(_, a), (_, b)| a.0.cutoff.total_cmp(&b.0.cutoff));
-        let first = finest.map_or(0, |(k, _)| k);
+        let first = finest.map(|(k, _)| k);
         if let (true, Some((_, (spec, _)))) = (self.sort, finest) {
             let cell = CellList::cell_size(domain, spec.cutoff + self.skin);
             self.cells.bin(particles.positions(), domain, cell, |_| true);
@@ -90,8 +90,8 @@ impl VerletList {
             particles.permute(&self.permutation);
             self.reordered = true;
         }
-        let order = std::iter::once(first).chain((0..self.channels.len()).filter(|&k| k != first));
-        for k in order.take(self.channels.len()) {
+        let order = first.into_iter().chain((0..self.channels.len()).filter(|&k| Some(k) != first));
+        for k in order {
             let (spec, list) = &mut self.channels[k];
             self.cells.build(particles, domain, spec, spec.cutoff + self.skin, list);
         }
