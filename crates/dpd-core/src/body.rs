@@ -89,8 +89,14 @@ impl Gravity {
     }
 
     /// The net weight of a particle of mass `mass` and radius `radius`.
+    #[inline]
     pub fn weight(&self, mass: f64, radius: f64) -> Vec3 {
-        (mass - self.fluid_mass_density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)) * self.acceleration
+        // Without a fluid the displaced mass is exactly +0 (radii are finite): skip its product.
+        let displaced = match self.fluid_mass_density {
+            0.0 => 0.0,
+            density => density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+        };
+        (mass - displaced) * self.acceleration
     }
 }
 

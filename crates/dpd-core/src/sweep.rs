@@ -267,18 +267,22 @@ impl<K: PairKernel> Sweep<'_, K> {
             let origin = (!Self::STATEFUL).then(|| RowOrigin::of(p, i, !K::CENTRAL));
             let row_cut = &self.cutoff_squared[species[i].index() * ns..][..ns];
             let (xi, ri) = (positions[i], radii[i]);
-            (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
-            let row_end = row.end;
+            if !Self::STATEFUL {
+                // (Kernels with history start each row's sums where its first pair is evaluated.)
+                (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
+            }
             // A direct row's separations are their own minimum images (see PairList::is_direct).
             let direct = self.list.is_direct(i);
-            for slot in row {
-                if PREFETCH && slot + PREFETCH_AHEAD < row_end {
-                    let ahead = partners[slot + PREFETCH_AHEAD] as usize;
+            // The row's partners as one slice: one bound check a row, not one a pair.
+            let (row_start, row_partners) = (row.start, &partners[row]);
+            for (k, &j) in row_partners.iter().enumerate() {
+                let (slot, j) = (row_start + k, j as usize);
+                if PREFETCH && k + PREFETCH_AHEAD < row_partners.len() {
+                    let ahead = row_partners[k + PREFETCH_AHEAD] as usize;
                     prefetch(positions.as_ptr().wrapping_add(ahead));
                     prefetch(p.velocities.as_ptr().wrapping_add(ahead));
                     prefetch(self.forces.address(ahead));
                 }
-                let j = partners[slot] as usize;
                 let d = xi - positions[j];
                 let r = if direct { d } else { domain.minimum_image(d) };
                 let r2 = r.length_squared();
