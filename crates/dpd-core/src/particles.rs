@@ -177,6 +177,23 @@ pub struct RotationArrays<'a> {
     pub index_of_id: &'a [u32],
 }
 
+/// Which of the arrays that only [`Particles::push`] writes hold more than one value (compared
+/// bit for bit).
+#[derive(Debug, Clone, Copy, Default)]
+struct Varied {
+    species: bool,
+    masses: bool,
+    inverse_masses: bool,
+    radii: bool,
+    inverse_inertias: bool,
+}
+
+/// Whether `array`, after its last entry was pushed, holds more than one bit pattern, given
+/// that it did (`varied`) before.
+fn still_varied<T: Copy>(varied: bool, array: &[T], bits: impl Fn(T) -> u64) -> bool {
+    varied || matches!((array.first(), array.last()), (Some(&a), Some(&b)) if bits(a) != bits(b))
+}
+
 /// Particle storage: one array per quantity, all of the same length.
 ///
 /// The rotational arrays (angular velocity, torque, inverse moment of inertia) exist only once a
@@ -204,6 +221,9 @@ pub struct Particles {
     /// Ids of the particles that rotate (inverse moment of inertia > 0), in push order.
     spinning_ids: Vec<u32>,
     index_of_id: Vec<u32>,
+    /// Which per-particle constants differ between particles; a permutation leaves the others'
+    /// arrays as they are (every entry has the same bits).
+    varied: Varied,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
     scratch_u32: Vec<u32>,
@@ -286,6 +306,12 @@ impl Particles {
         self.inverse_masses.push(mobility / init.mass);
         self.radii.push(init.radius);
         self.index_of_id.push(self.ids.len() as u32 - 1);
+        let v = &mut self.varied;
+        v.species = still_varied(v.species, &self.species, |s| u64::from(s.0));
+        v.masses = still_varied(v.masses, &self.masses, f64::to_bits);
+        v.inverse_masses = still_varied(v.inverse_masses, &self.inverse_masses, f64::to_bits);
+        v.radii = still_varied(v.radii, &self.radii, f64::to_bits);
+        v.inverse_inertias = still_varied(v.inverse_inertias, &self.inverse_inertias, f64::to_bits);
         Ok(id)
     }
 
@@ -542,19 +568,31 @@ impl Particles {
     /// If `new_to_old` is not as long as the storage (a neighbour-structure bug, not user input).
     pub fn permute(&mut self, new_to_old: &[u32]) {
         assert_eq!(new_to_old.len(), self.len(), "permutation has the wrong length");
+        let varied = self.varied;
         gather(&mut self.positions, &mut self.scratch_vec3, new_to_old);
         gather(&mut self.velocities, &mut self.scratch_vec3, new_to_old);
         gather(&mut self.forces, &mut self.scratch_vec3, new_to_old);
-        gather(&mut self.masses, &mut self.scratch_f64, new_to_old);
-        gather(&mut self.inverse_masses, &mut self.scratch_f64, new_to_old);
-        gather(&mut self.radii, &mut self.scratch_f64, new_to_old);
+        // An array whose entries all have the same bits is its own permutation.
+        for (array, varied) in [
+            (&mut self.masses, varied.masses),
+            (&mut self.inverse_masses, varied.inverse_masses),
+            (&mut self.radii, varied.radii),
+        ] {
+            if varied {
+                gather(array, &mut self.scratch_f64, new_to_old);
+            }
+        }
         if self.rotates() {
             gather(&mut self.angular_velocities, &mut self.scratch_vec3, new_to_old);
             gather(&mut self.torques, &mut self.scratch_vec3, new_to_old);
-            gather(&mut self.inverse_inertias, &mut self.scratch_f64, new_to_old);
+            if varied.inverse_inertias {
+                gather(&mut self.inverse_inertias, &mut self.scratch_f64, new_to_old);
+            }
         }
         gather(&mut self.ids, &mut self.scratch_u32, new_to_old);
-        gather(&mut self.species, &mut self.scratch_species, new_to_old);
+        if varied.species {
+            gather(&mut self.species, &mut self.scratch_species, new_to_old);
+        }
         for (k, &id) in self.ids.iter().enumerate() {
             self.index_of_id[id as usize] = k as u32;
         }
@@ -698,6 +736,33 @@ mod tests {
         assert_eq!(p.species()[0], Species(0));
         assert_eq!(p.index_of(2), Some(0));
         assert_eq!(p.state_hash(), before);
+    }
+
+    #[test]
+    fn permute_keeps_each_constant_with_its_id_whether_the_array_varies_or_not() {
+        // Mass varies only in the middle particle, species only in the fourth, the radius nowhere;
+        // -0.0 and 0.0 differ in their bits.
+        let mut p = Particles::new(2).unwrap();
+        for k in 0..5u32 {
+            let init = ParticleInit::new(Species(u16::from(k == 3)), Vec3::splat(f64::from(k)))
+                .mass(if k == 2 { 2.5 } else { 1.0 })
+                .radius(0.5)
+                .velocity(if k == 4 { Vec3::new(-0.0, 0.0, 0.0) } else { Vec3::ZERO });
+            p.push(init).unwrap();
+        }
+        let of_id = |p: &Particles| {
+            let mut rows: Vec<_> = (0..p.len())
+                .map(|i| (p.ids()[i], p.species()[i], p.masses()[i], p.inverse_masses()[i], p.radii()[i]))
+                .collect();
+            rows.sort_by_key(|r| r.0);
+            rows
+        };
+        let before = of_id(&p);
+        p.permute(&[4, 2, 0, 3, 1]);
+        assert_eq!(p.ids(), &[4, 2, 0, 3, 1]);
+        assert_eq!((p.masses()[1], p.species()[3]), (2.5, Species(1)));
+        assert_eq!(of_id(&p), before);
+        assert_eq!(p.velocities()[0].x.to_bits(), (-0.0f64).to_bits());
     }
 
     #[test]
