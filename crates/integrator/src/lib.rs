@@ -11,6 +11,7 @@
 //! Writing a force law of your own, choosing its neighbour channel, composing it with the
 //! built-in ones and testing it: `docs/guide.md` in the repository.
 
+mod awake;
 mod error;
 pub mod observables;
 mod scheme;

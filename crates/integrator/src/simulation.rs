@@ -261,12 +261,12 @@ impl Simulation {
         }
     }
 
-    /// Advances `steps` steps.
+    /// Advances `steps` steps. With more than one rayon thread, the pool's other workers poll
+    /// for work between the step's parallel loops instead of sleeping (one that found no work
+    /// for 1 ms sleeps until the next step), which saves their wake-ups; results do not depend
+    /// on it.
     pub fn run(&mut self, steps: u64) -> Result<(), SimError> {
-        for _ in 0..steps {
-            self.advance()?;
-        }
-        Ok(())
+        crate::awake::repeat_with_workers_awake(steps, || self.advance())
     }
 
     /// Where the wall time of the steps so far went: neighbour updates, each force field, and
