@@ -224,6 +224,9 @@ pub struct Particles {
     /// Which per-particle constants differ between particles; a permutation leaves the others'
     /// arrays as they are (every entry has the same bits).
     varied: Varied,
+    /// Whether every force is known to be zero (set by [`Particles::clear_forces`] and
+    /// [`Particles::update_and_clear_forces`], unset when the forces are handed out to write).
+    forces_cleared: bool,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
     scratch_u32: Vec<u32>,
@@ -469,7 +472,35 @@ impl Particles {
             radii: &self.radii,
             angular_velocities,
         };
+        self.forces_cleared = false;
         Ok(ForceSplit { view, force: &mut self.forces, torque: &mut self.torques })
+    }
+
+    /// Sets every force and torque to zero (in parallel; the forces only where they are not
+    /// known to be zero already).
+    pub fn clear_forces(&mut self) {
+        use rayon::prelude::*;
+        let arrays = [(!self.forces_cleared).then_some(&mut self.forces), Some(&mut self.torques)];
+        for array in arrays.into_iter().flatten() {
+            array.par_iter_mut().with_min_len(GATHER_CHUNK).for_each(|a| *a = Vec3::ZERO);
+        }
+        self.forces_cleared = true;
+    }
+
+    /// Calls `update(position, velocity, force, inverse mass)` for every particle in parallel,
+    /// reading each force for the last time, and sets the force to zero in the same pass (for an
+    /// integrator's first half kick and drift when the next forces do not need the old ones; a
+    /// re-sort before the next evaluation then does not move the zeros either).
+    pub fn update_and_clear_forces(&mut self, update: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) + Sync) {
+        use rayon::prelude::*;
+        (self.positions.par_iter_mut().zip(&mut self.velocities))
+            .zip(self.forces.par_iter_mut().zip(&self.inverse_masses))
+            .with_min_len(GATHER_CHUNK)
+            .for_each(|((x, v), (f, &inverse_mass))| {
+                update(x, v, *f, inverse_mass);
+                *f = Vec3::ZERO;
+            });
+        self.forces_cleared = true;
     }
 
     /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
@@ -571,8 +602,10 @@ impl Particles {
         let varied = self.varied;
         gather(&mut self.positions, &mut self.scratch_vec3, new_to_old);
         gather(&mut self.velocities, &mut self.scratch_vec3, new_to_old);
-        gather(&mut self.forces, &mut self.scratch_vec3, new_to_old);
-        // An array whose entries all have the same bits is its own permutation.
+        // Zeros, like an array whose entries all have the same bits, are their own permutation.
+        if !self.forces_cleared {
+            gather(&mut self.forces, &mut self.scratch_vec3, new_to_old);
+        }
         for (array, varied) in [
             (&mut self.masses, varied.masses),
             (&mut self.inverse_masses, varied.inverse_masses),
@@ -763,6 +796,38 @@ mod tests {
         assert_eq!((p.masses()[1], p.species()[3]), (2.5, Species(1)));
         assert_eq!(of_id(&p), before);
         assert_eq!(p.velocities()[0].x.to_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn forces_written_after_a_clear_move_with_their_ids() {
+        let mut p = three();
+        let by_id = |id: u32| Vec3::new(f64::from(id) + 1.0, 0.0, 0.0);
+        let write_forces = |p: &mut Particles| {
+            let ids = p.ids().to_vec();
+            let split = p.split_for_forces(None, None).unwrap();
+            for (f, id) in split.force.iter_mut().zip(ids) {
+                *f = by_id(id);
+            }
+        };
+        write_forces(&mut p);
+        // The update sees each particle's own force; then every force is zero, also after a
+        // re-sort.
+        p.update_and_clear_forces(|x, v, f, inverse_mass| {
+            *v = f * inverse_mass;
+            *x += Vec3::ONE;
+        });
+        assert_eq!(p.velocities()[2], by_id(2) / 3.0);
+        assert_eq!(p.positions()[1], Vec3::splat(2.0));
+        p.permute(&[1, 2, 0]);
+        assert!(p.forces().iter().all(|&f| f == Vec3::ZERO));
+        // Forces written again are no longer known to be zero: a re-sort moves them.
+        write_forces(&mut p);
+        p.permute(&[2, 0, 1]);
+        for (&id, &f) in p.ids().iter().zip(p.forces()) {
+            assert_eq!(f, by_id(id), "particle {id}");
+        }
+        p.clear_forces();
+        assert!(p.forces().iter().all(|&f| f == Vec3::ZERO));
     }
 
     #[test]

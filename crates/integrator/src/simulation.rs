@@ -307,14 +307,20 @@ impl Simulation {
             self.compute_forces()?;
         }
         let dt = self.scheme.dt();
-        {
+        let kick_and_drift = |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
+            *v += (0.5 * dt * inv_m) * f;
+            *x += dt * *v;
+        };
+        if self.scheme.needs_prediction() {
+            // The next forces' predicted velocities use these forces.
             let (x, v, f, inv_m) = self.particles.integration_arrays();
-            x.par_iter_mut().zip(v.par_iter_mut()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).for_each(
-                |((x, v), (f, inv_m))| {
-                    *v += (0.5 * dt * inv_m) * *f;
-                    *x += dt * *v;
-                },
-            );
+            x.par_iter_mut()
+                .zip(v.par_iter_mut())
+                .zip(f.par_iter().zip(inv_m))
+                .with_min_len(PARALLEL_CHUNK)
+                .for_each(|((x, v), (f, inv_m))| kick_and_drift(x, v, *f, *inv_m));
+        } else {
+            self.particles.update_and_clear_forces(kick_and_drift);
         }
         self.kick_rotation(0.5 * dt);
         if let Some(rule) = self.reflection {
@@ -403,10 +409,8 @@ impl Simulation {
         } else {
             (None, None)
         };
+        self.particles.clear_forces();
         let split = self.particles.split_for_forces(predicted, predicted_spin)?;
-        for accumulator in [&mut *split.force, &mut *split.torque] {
-            accumulator.par_iter_mut().with_min_len(PARALLEL_CHUNK).for_each(|a| *a = Vec3::ZERO);
-        }
         let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
         let ctx =
             StepContext { step: self.step, dt, lambda: self.scheme.lambda(), seed: self.seed, domain: &self.domain };
