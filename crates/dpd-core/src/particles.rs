@@ -3,6 +3,8 @@
 //! Storage order changes when the neighbour structure re-sorts particles by cell; the stable id of a
 //! particle never changes and is what pair noise and per-pair state are keyed on.
 
+use std::sync::OnceLock;
+
 use crate::error::{require_non_negative, require_positive, CoreError, Result};
 use crate::Vec3;
 
@@ -173,7 +175,7 @@ pub struct RotationArrays<'a> {
     pub inverse_inertias: &'a [f64],
     /// Ids of the particles with an inverse moment of inertia > 0, in push order.
     pub spinning_ids: &'a [u32],
-    /// Storage index of each id.
+    /// Storage index of each id (empty when no particle spins).
     pub index_of_id: &'a [u32],
 }
 
@@ -220,7 +222,11 @@ pub struct Particles {
     rotating: bool,
     /// Ids of the particles that rotate (inverse moment of inertia > 0), in push order.
     spinning_ids: Vec<u32>,
-    index_of_id: Vec<u32>,
+    /// Storage index of each id; dropped by a re-sort and rebuilt when next asked for (a fluid's
+    /// steps never ask).
+    index_of_id: OnceLock<Vec<u32>>,
+    /// The dropped index's storage, for the next rebuild through `&mut self`.
+    spare_index: Vec<u32>,
     /// Which per-particle constants differ between particles; a permutation leaves the others'
     /// arrays as they are (every entry has the same bits).
     varied: Varied,
@@ -308,7 +314,9 @@ impl Particles {
         self.masses.push(init.mass);
         self.inverse_masses.push(mobility / init.mass);
         self.radii.push(init.radius);
-        self.index_of_id.push(self.ids.len() as u32 - 1);
+        if let Some(index) = self.index_of_id.get_mut() {
+            index.push(id);
+        }
         let v = &mut self.varied;
         v.species = still_varied(v.species, &self.species, |s| u64::from(s.0));
         v.masses = still_varied(v.masses, &self.masses, f64::to_bits);
@@ -415,7 +423,12 @@ impl Particles {
 
     /// Current storage index of the particle with stable id `id`.
     pub fn index_of(&self, id: u32) -> Option<usize> {
-        self.index_of_id.get(id as usize).map(|&i| i as usize)
+        self.index().get(id as usize).map(|&i| i as usize)
+    }
+
+    /// The storage index of each id, built from the ids if a re-sort dropped it.
+    fn index(&self) -> &[u32] {
+        self.index_of_id.get_or_init(|| index_of_ids(&self.ids, Vec::new()))
     }
 
     /// A read-only view for force evaluation, with the stored velocities.
@@ -511,12 +524,20 @@ impl Particles {
     /// Mutable angular velocities with the torques and inverse moments of inertia, and which
     /// particles rotate, at once (for integrators; the arrays are empty when nothing rotates).
     pub fn rotation_arrays(&mut self) -> RotationArrays<'_> {
+        if !self.spinning_ids.is_empty() && self.index_of_id.get().is_none() {
+            let index = index_of_ids(&self.ids, std::mem::take(&mut self.spare_index));
+            self.index_of_id = OnceLock::from(index);
+        }
+        let index_of_id = match self.index_of_id.get() {
+            Some(index) if !self.spinning_ids.is_empty() => index.as_slice(),
+            _ => &[],
+        };
         RotationArrays {
             angular_velocities: &mut self.angular_velocities,
             torques: &self.torques,
             inverse_inertias: &self.inverse_inertias,
             spinning_ids: &self.spinning_ids,
-            index_of_id: &self.index_of_id,
+            index_of_id,
         }
     }
 
@@ -536,7 +557,10 @@ impl Particles {
         self.torques.shrink_to_fit();
         self.inverse_inertias.shrink_to_fit();
         self.spinning_ids.shrink_to_fit();
-        self.index_of_id.shrink_to_fit();
+        if let Some(index) = self.index_of_id.get_mut() {
+            index.shrink_to_fit();
+        }
+        self.spare_index.shrink_to_fit();
     }
 
     /// Bytes of heap memory the storage holds (every per-particle array and reused buffer, by
@@ -555,7 +579,8 @@ impl Particles {
             + bytes(&self.torques)
             + bytes(&self.inverse_inertias)
             + bytes(&self.spinning_ids)
-            + bytes(&self.index_of_id)
+            + self.index_of_id.get().map_or(0, bytes)
+            + bytes(&self.spare_index)
             + bytes(&self.scratch_vec3)
             + bytes(&self.scratch_f64)
             + bytes(&self.scratch_u32)
@@ -626,8 +651,8 @@ impl Particles {
         if varied.species {
             gather(&mut self.species, &mut self.scratch_species, new_to_old);
         }
-        for (k, &id) in self.ids.iter().enumerate() {
-            self.index_of_id[id as usize] = k as u32;
+        if let Some(index) = self.index_of_id.take() {
+            self.spare_index = index;
         }
     }
 
@@ -675,7 +700,7 @@ impl Particles {
     /// does not depend on storage order). Equal hashes mean bitwise-equal states.
     pub fn state_hash(&self) -> u64 {
         let mut h = 0x243f_6a88_85a3_08d3_u64;
-        for &index in &self.index_of_id {
+        for &index in self.index() {
             let i = index as usize;
             let spin = self.angular_velocities.get(i).copied();
             for v in [Some(self.positions[i]), Some(self.velocities[i]), spin].into_iter().flatten() {
@@ -720,6 +745,19 @@ fn check_vec(id: u32, field: &'static str, value: Vec3) -> Result<()> {
     }
 }
 
+/// The storage index of each id given the ids in storage order, in `into`'s storage (ids beyond
+/// the count, which a permutation with repeats could leave, are skipped).
+fn index_of_ids(ids: &[u32], mut into: Vec<u32>) -> Vec<u32> {
+    into.clear();
+    into.resize(ids.len(), 0);
+    for (k, &id) in ids.iter().enumerate() {
+        if let Some(slot) = into.get_mut(id as usize) {
+            *slot = k as u32;
+        }
+    }
+    into
+}
+
 /// `data` re-ordered by `new_to_old`, through `scratch` (in parallel; the result does not depend
 /// on the thread count).
 fn gather<T: Copy + Send + Sync>(data: &mut Vec<T>, scratch: &mut Vec<T>, new_to_old: &[u32]) {
@@ -751,11 +789,14 @@ mod tests {
         for k in 0..1000 {
             p.push(ParticleInit::new(Species(0), Vec3::splat(k as f64))).unwrap();
         }
-        // id, species, position, velocity, force, mass, inverse mass, radius, id index.
-        let exact = 1000 * (4 + 2 + 3 * 24 + 3 * 8 + 4);
+        // id, species, position, velocity, force, mass, inverse mass, radius.
+        let exact = 1000 * (4 + 2 + 3 * 24 + 3 * 8);
         assert!(p.heap_bytes() > exact, "pushing one by one leaves spare capacity");
         p.shrink_to_fit();
         assert_eq!(p.heap_bytes(), exact);
+        // The id index exists once asked for.
+        assert_eq!(p.index_of(999), Some(999));
+        assert_eq!(p.heap_bytes(), exact + 1000 * 4);
     }
 
     #[test]
@@ -828,6 +869,27 @@ mod tests {
         }
         p.clear_forces();
         assert!(p.forces().iter().all(|&f| f == Vec3::ZERO));
+    }
+
+    #[test]
+    fn the_id_index_follows_re_sorts_and_pushes() {
+        let mut p = three();
+        let check = |p: &Particles| {
+            for (k, &id) in p.ids().iter().enumerate() {
+                assert_eq!(p.index_of(id), Some(k), "id {id}");
+            }
+            assert_eq!(p.index_of(p.len() as u32), None);
+        };
+        check(&p);
+        p.permute(&[2, 0, 1]);
+        p.push(ParticleInit::new(Species(0), Vec3::ZERO)).unwrap();
+        check(&p);
+        p.permute(&[3, 1, 0, 2]);
+        check(&p);
+        p.push(ParticleInit::new(Species(1), Vec3::ONE)).unwrap();
+        check(&p);
+        // Nothing spins: the integrator's view holds no index.
+        assert!(p.rotation_arrays().index_of_id.is_empty());
     }
 
     #[test]
