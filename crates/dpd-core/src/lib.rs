@@ -30,6 +30,7 @@ pub mod neighbor;
 pub mod noise;
 pub mod pair;
 pub mod particles;
+mod phase;
 mod sweep;
 pub mod wall;
 

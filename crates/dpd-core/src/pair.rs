@@ -1,7 +1,5 @@
 //! Pair kernels and the generic adapter that runs any kernel over a neighbour channel.
 
-use rayon::prelude::*;
-
 use crate::error::{CoreError, Result};
 use crate::force::{Accumulators, Channels, ForceField, StepContext, TimeStepLimit};
 use crate::history::{HistoryEntry, PairHistory};
@@ -450,12 +448,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
         // block writes only its own entry of the sums.
         let run_block = |block: usize| unsafe { sums.update(block, |s| *s = sweep.block(block)) };
         for phase in 0..list.phase_count() {
-            let blocks = list.phase(phase);
-            if blocks.len() == 1 {
-                run_block(blocks[0] as usize);
-            } else {
-                blocks.par_iter().for_each(|&b| run_block(b as usize));
-            }
+            crate::phase::run_blocks(list.phase(phase), &run_block);
         }
         for s in &self.block_sums {
             out.energy += s[0];
