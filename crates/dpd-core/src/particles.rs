@@ -231,7 +231,7 @@ pub struct Particles {
     /// arrays as they are (every entry has the same bits).
     varied: Varied,
     /// Whether every force is known to be zero (set by [`Particles::clear_forces`] and
-    /// [`Particles::update_and_clear_forces`], unset when the forces are handed out to write).
+    /// [`Particles::update_with_forces`], unset when the forces are handed out to write).
     forces_cleared: bool,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
@@ -500,20 +500,22 @@ impl Particles {
         self.forces_cleared = true;
     }
 
-    /// Calls `update(position, velocity, force, inverse mass)` for every particle in parallel,
-    /// reading each force for the last time, and sets the force to zero in the same pass (for an
-    /// integrator's first half kick and drift when the next forces do not need the old ones; a
-    /// re-sort before the next evaluation then does not move the zeros either).
-    pub fn update_and_clear_forces(&mut self, update: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) + Sync) {
+    /// Calls `update(position, velocity, force, inverse mass)` for every particle in parallel;
+    /// with `clear`, each force is read for the last time and set to zero in the same pass (for
+    /// an integrator's first half kick and drift when the next forces do not need the old ones;
+    /// a re-sort before the next evaluation then does not move the zeros either).
+    pub fn update_with_forces(&mut self, clear: bool, update: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) + Sync) {
         use rayon::prelude::*;
         (self.positions.par_iter_mut().zip(&mut self.velocities))
             .zip(self.forces.par_iter_mut().zip(&self.inverse_masses))
             .with_min_len(GATHER_CHUNK)
             .for_each(|((x, v), (f, &inverse_mass))| {
                 update(x, v, *f, inverse_mass);
-                *f = Vec3::ZERO;
+                if clear {
+                    *f = Vec3::ZERO;
+                }
             });
-        self.forces_cleared = true;
+        self.forces_cleared |= clear;
     }
 
     /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
@@ -524,14 +526,13 @@ impl Particles {
     /// Mutable angular velocities with the torques and inverse moments of inertia, and which
     /// particles rotate, at once (for integrators; the arrays are empty when nothing rotates).
     pub fn rotation_arrays(&mut self) -> RotationArrays<'_> {
+        // Only the sparse kick of the spinning particles looks particles up by id.
         if !self.spinning_ids.is_empty() && self.index_of_id.get().is_none() {
             let index = index_of_ids(&self.ids, std::mem::take(&mut self.spare_index));
             self.index_of_id = OnceLock::from(index);
         }
-        let index_of_id = match self.index_of_id.get() {
-            Some(index) if !self.spinning_ids.is_empty() => index.as_slice(),
-            _ => &[],
-        };
+        let index_of_id =
+            if self.spinning_ids.is_empty() { &[] } else { self.index_of_id.get().map_or(&[][..], Vec::as_slice) };
         RotationArrays {
             angular_velocities: &mut self.angular_velocities,
             torques: &self.torques,
@@ -852,8 +853,10 @@ mod tests {
         };
         write_forces(&mut p);
         // The update sees each particle's own force; then every force is zero, also after a
-        // re-sort.
-        p.update_and_clear_forces(|x, v, f, inverse_mass| {
+        // re-sort. An update that keeps the forces leaves them as they were.
+        p.update_with_forces(false, |_, _, _, _| {});
+        assert_eq!(p.forces()[1], by_id(1));
+        p.update_with_forces(true, |x, v, f, inverse_mass| {
             *v = f * inverse_mass;
             *x += Vec3::ONE;
         });

@@ -311,17 +311,9 @@ impl Simulation {
             *v += (0.5 * dt * inv_m) * f;
             *x += dt * *v;
         };
-        if self.scheme.needs_prediction() {
-            // The next forces' predicted velocities use these forces.
-            let (x, v, f, inv_m) = self.particles.integration_arrays();
-            x.par_iter_mut()
-                .zip(v.par_iter_mut())
-                .zip(f.par_iter().zip(inv_m))
-                .with_min_len(PARALLEL_CHUNK)
-                .for_each(|((x, v), (f, inv_m))| kick_and_drift(x, v, *f, *inv_m));
-        } else {
-            self.particles.update_and_clear_forces(kick_and_drift);
-        }
+        // The modified scheme's predicted velocities need these forces; otherwise this is their
+        // last use.
+        self.particles.update_with_forces(!self.scheme.needs_prediction(), kick_and_drift);
         self.kick_rotation(0.5 * dt);
         if let Some(rule) = self.reflection {
             let domain = &self.domain;
