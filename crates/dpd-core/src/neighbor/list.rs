@@ -208,16 +208,7 @@ impl PairList {
             .into_par_iter()
             .map(|b| {
                 let (first, end) = (b * Self::BLOCK, ((b + 1) * Self::BLOCK).min(n));
-                let mut below = (u32::MAX, 0u32);
-                let mut above = (first as u32, end as u32 - 1);
-                for &j in &partners[offsets[first] as usize..offsets[end] as usize] {
-                    if (j as usize) < first {
-                        below = (below.0.min(j), below.1.max(j));
-                    } else {
-                        above.1 = above.1.max(j);
-                    }
-                }
-                [below, above]
+                block_reach(&partners[offsets[first] as usize..offsets[end] as usize], first as u32, end as u32 - 1)
             })
             .collect_into_vec(&mut touched);
         // Greedy phases: a block joins the first phase none of whose blocks it overlaps. The
@@ -257,9 +248,66 @@ impl PairList {
     }
 }
 
+/// What the rows `start..=last` of a block touch, as two index intervals: the partners below
+/// the block (periodic wrap-around; empty = (MAX, 0)) and the block with everything above it.
+fn block_reach(partners: &[u32], start: u32, last: u32) -> [(u32, u32); 2] {
+    #[cfg(target_arch = "x86_64")]
+    if super::candidate_filter::available() {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { block_reach_avx2(partners, start, last) };
+    }
+    block_reach_with(partners, start, last)
+}
+
+/// [`block_reach`] compiled for AVX2, where its loop runs eight partners at a time.
+///
+/// # Safety
+/// The CPU supports AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn block_reach_avx2(partners: &[u32], start: u32, last: u32) -> [(u32, u32); 2] {
+    block_reach_with(partners, start, last)
+}
+
+/// [`block_reach`]'s loops: the least and greatest partner (plain reductions, which vectorise),
+/// and only for a block with partners below it (wrapping around a periodic face) the greatest
+/// of those.
+#[inline(always)]
+fn block_reach_with(partners: &[u32], start: u32, last: u32) -> [(u32, u32); 2] {
+    let lowest = partners.iter().copied().fold(u32::MAX, u32::min);
+    let highest = partners.iter().copied().fold(last, u32::max);
+    let below = if lowest < start {
+        (lowest, partners.iter().copied().filter(|&j| j < start).fold(0, u32::max))
+    } else {
+        (u32::MAX, 0)
+    };
+    [below, (start, highest)]
+}
+
 #[cfg(test)]
 mod tests {
-    use super::PairList;
+    use super::{block_reach, block_reach_with, PairList};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The vectorised block reach (and its portable form) equals the plain loop over the
+        /// partners, one at a time.
+        #[test]
+        fn block_reach_matches_the_plain_loop(partners in proptest::collection::vec(0u32..5000, 0..300),
+                start in 0u32..5000, rows in 1u32..600) {
+            let last = start + rows - 1;
+            let (mut below, mut above) = ((u32::MAX, 0u32), (start, last));
+            for &j in &partners {
+                if j < start {
+                    below = (below.0.min(j), below.1.max(j));
+                } else {
+                    above.1 = above.1.max(j);
+                }
+            }
+            prop_assert_eq!(block_reach(&partners, start, last), [below, above]);
+            prop_assert_eq!(block_reach_with(&partners, start, last), [below, above]);
+        }
+    }
 
     /// A list over `n` particles whose row `i` holds the partners `rows(i)`.
     fn list_of(n: u32, rows: impl Fn(u32) -> Vec<u32>) -> PairList {
