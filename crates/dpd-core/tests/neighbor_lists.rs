@@ -165,6 +165,25 @@ proptest! {
         }
     }
 
+    /// Particles stored cell by cell (as a re-sort leaves them) but some outside the periodic box
+    /// by a box length: the build must not scan them in place as if inside, and still finds
+    /// exactly the brute-force pairs.
+    #[test]
+    fn sorted_particles_partly_outside_the_box_give_the_brute_force_pairs(edge in 3.5..8.0f64, groups in groups(),
+            seed in any::<u64>(), shifted in 0usize..7) {
+        let domain = Domain::periodic_cube(edge).unwrap();
+        let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
+        let spec = ChannelSpec { groups, cutoff: 1.0, radius_rule: None };
+        let mut verlet = VerletList::new(0.0).unwrap();
+        verlet.add_channel(spec, &domain).unwrap();
+        prop_assert!(verlet.update(&mut p, &domain).unwrap().reordered);
+        let n = p.len();
+        for x in p.positions_mut().iter_mut().skip(shifted * n / 7).step_by(5) {
+            x.y -= edge;
+        }
+        prop_assert_eq!(cells(&p, &domain, &spec), brute(&p, &domain, &spec));
+    }
+
     /// A cell list built from positions outside the periodic box (half the particles one box
     /// length off along x) marks no row direct whose partners' separations need an image.
     #[test]

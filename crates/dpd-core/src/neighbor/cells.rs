@@ -53,6 +53,8 @@ pub struct CellList {
     scratch: Vec<Rows>,
     /// The cell size of the last binning.
     binned_cell: f64,
+    /// Every particle binned last lay inside the box (its position wraps to itself).
+    binned_inside: bool,
     /// The particles were re-sorted into the order of the last binning, which holds them all
     /// ([`CellList::take_order_for_sorting`]): a build on the same grid keeping every particle need
     /// not bin again.
@@ -239,24 +241,30 @@ impl CellList {
         let n = positions.len();
         self.cell_start.clear();
         self.cell_start.resize(cells + 1, 0);
-        // First pass: the cell of every kept particle (parked in slot_of, in parallel), then the
-        // counts per cell.
+        // First pass: the cell of every kept particle (parked in slot_of, in parallel), noting
+        // whether every kept position lies inside the box (wraps to itself); then the counts per
+        // cell.
         let mut cells_of = std::mem::take(&mut self.slot_of);
+        cells_of.resize(n, 0);
         let this = &*self;
-        positions
-            .par_iter()
+        self.binned_inside = cells_of
+            .par_chunks_mut(PIECE)
+            .zip(positions.par_chunks(PIECE))
             .enumerate()
-            .with_min_len(PIECE)
-            .map(
-                |(i, &x)| {
-                    if keep(i) {
-                        this.cell_index(this.cell_coords(domain, domain.wrap(x))) as u32
+            .map(|(piece, (cells, xs))| {
+                let mut inside = true;
+                for (i, (cell, &x)) in (piece * PIECE..).zip(cells.iter_mut().zip(xs)) {
+                    *cell = if keep(i) {
+                        let wrapped = domain.wrap(x);
+                        inside &= wrapped == x;
+                        this.cell_index(this.cell_coords(domain, wrapped)) as u32
                     } else {
                         NOT_BINNED
-                    }
-                },
-            )
-            .collect_into_vec(&mut cells_of);
+                    };
+                }
+                inside
+            })
+            .reduce(|| true, |a, b| a && b);
         self.slot_of = cells_of;
         // A stable counting sort by cell (each cell's members in storage order) over `pieces`
         // consecutive ranges of particles, counted and placed in parallel: `fill` holds, piece
@@ -386,15 +394,17 @@ impl CellList {
         }
         self.presorted = false;
         // Particles already stored cell by cell and inside the box (as the Verlet list leaves
-        // them after its re-sort) are scanned in place; otherwise from binned copies.
+        // them after its re-sort) are scanned in place; otherwise from binned copies. Whether
+        // they lie inside was noted by the binning, of these positions or (a re-sort's grid) of
+        // the same ones before they were permuted.
         self.in_order = self.members.len() == n
+            && self.binned_inside
             && (reuse
                 || self
                     .members
                     .par_chunks(PIECE)
                     .enumerate()
-                    .all(|(piece, members)| (piece * PIECE..).zip(members).all(|(k, &i)| k == i as usize)))
-            && positions.par_chunks(PIECE).all(|xs| xs.iter().all(|&x| domain.wrap(x) == x));
+                    .all(|(piece, members)| (piece * PIECE..).zip(members).all(|(k, &i)| k == i as usize)));
         self.member_positions.clear();
         let mut members_inside = true;
         if !self.in_order {
