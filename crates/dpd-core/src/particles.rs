@@ -624,9 +624,23 @@ impl Particles {
     /// # Panics
     /// If `new_to_old` is not as long as the storage (a neighbour-structure bug, not user input).
     pub fn permute(&mut self, new_to_old: &[u32]) {
+        self.permute_storing(new_to_old, |x| x);
+    }
+
+    /// [`Particles::permute`] that also wraps every position into the periodic box, in the
+    /// same pass (as [`Particles::wrap_into`] would, without its check of the closed axes).
+    ///
+    /// # Panics
+    /// If `new_to_old` is not as long as the storage (a neighbour-structure bug, not user input).
+    pub fn permute_into_box(&mut self, new_to_old: &[u32], domain: &crate::Domain) {
+        self.permute_storing(new_to_old, |x| domain.wrap(x));
+    }
+
+    /// Permutes the storage, storing `position(x)` for each moved position `x`.
+    fn permute_storing(&mut self, new_to_old: &[u32], position: impl Fn(Vec3) -> Vec3 + Sync) {
         assert_eq!(new_to_old.len(), self.len(), "permutation has the wrong length");
         let varied = self.varied;
-        gather(&mut self.positions, &mut self.scratch_vec3, new_to_old);
+        gather_map(&mut self.positions, &mut self.scratch_vec3, new_to_old, position);
         gather(&mut self.velocities, &mut self.scratch_vec3, new_to_old);
         // Zeros, like an array whose entries all have the same bits, are their own permutation.
         if !self.forces_cleared {
@@ -762,9 +776,19 @@ fn index_of_ids(ids: &[u32], mut into: Vec<u32>) -> Vec<u32> {
 /// `data` re-ordered by `new_to_old`, through `scratch` (in parallel; the result does not depend
 /// on the thread count).
 fn gather<T: Copy + Send + Sync>(data: &mut Vec<T>, scratch: &mut Vec<T>, new_to_old: &[u32]) {
+    gather_map(data, scratch, new_to_old, |x| x);
+}
+
+/// [`gather`] storing `map(x)` for each moved entry `x`.
+fn gather_map<T: Copy + Send + Sync>(
+    data: &mut Vec<T>,
+    scratch: &mut Vec<T>,
+    new_to_old: &[u32],
+    map: impl Fn(T) -> T + Sync,
+) {
     use rayon::prelude::*;
     scratch.clear();
-    new_to_old.par_iter().with_min_len(GATHER_CHUNK).map(|&o| data[o as usize]).collect_into_vec(scratch);
+    new_to_old.par_iter().with_min_len(GATHER_CHUNK).map(|&o| map(data[o as usize])).collect_into_vec(scratch);
     std::mem::swap(data, scratch);
 }
 
@@ -872,6 +896,22 @@ mod tests {
         }
         p.clear_forces();
         assert!(p.forces().iter().all(|&f| f == Vec3::ZERO));
+    }
+
+    #[test]
+    fn permuting_into_the_box_wraps_as_wrap_into_does() {
+        let domain = crate::Domain::periodic_cube(2.0).unwrap();
+        let mut p = Particles::new(1).unwrap();
+        for x in [Vec3::new(-0.5, 1.0, 2.5), Vec3::new(0.25, -4.1, 1.0), Vec3::new(3.9, 0.5, -1e-17)] {
+            p.push(ParticleInit::new(Species(0), x)).unwrap();
+        }
+        let mut expected = p.clone();
+        expected.wrap_into(&domain).unwrap();
+        expected.permute(&[2, 0, 1]);
+        p.permute_into_box(&[2, 0, 1], &domain);
+        assert_eq!(p.ids(), expected.ids());
+        assert_eq!(p.positions(), expected.positions());
+        assert!(p.positions().iter().all(|&x| domain.wrap(x) == x));
     }
 
     #[test]

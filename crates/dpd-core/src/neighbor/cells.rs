@@ -228,6 +228,28 @@ impl CellList {
     /// Bins the particles accepted by `keep` into cells of edge at least `cell_size`; afterwards
     /// [`CellList::order`] lists them cell by cell.
     pub fn bin(&mut self, positions: &[Vec3], domain: &Domain, cell_size: f64, keep: impl Fn(usize) -> bool + Sync) {
+        self.bin_stored(positions, domain, cell_size, keep, false);
+    }
+
+    /// Bins every particle by the position a re-sort will store for it, `domain.wrap(x)`; returns
+    /// the first particle whose wrapped position lies outside a closed axis of the box, if any
+    /// (the binning is then of no use). [`CellList::take_order_for_sorting`] follows.
+    pub(crate) fn bin_for_sorting(&mut self, positions: &[Vec3], domain: &Domain, cell_size: f64) -> Option<usize> {
+        self.bin_stored(positions, domain, cell_size, |_| true, true)
+    }
+
+    /// Bins the particles accepted by `keep` by their stored positions: `x`, or with
+    /// `wrap_first` the `domain.wrap(x)` a re-sort stores. Notes whether every stored position
+    /// lies inside the box (wraps to itself) and returns, with `wrap_first`, the first particle
+    /// whose stored position lies outside a closed axis.
+    fn bin_stored(
+        &mut self,
+        positions: &[Vec3],
+        domain: &Domain,
+        cell_size: f64,
+        keep: impl Fn(usize) -> bool + Sync,
+        wrap_first: bool,
+    ) -> Option<usize> {
         self.presorted = false;
         self.binned_cell = cell_size;
         let len = domain.lengths();
@@ -242,29 +264,34 @@ impl CellList {
         self.cell_start.clear();
         self.cell_start.resize(cells + 1, 0);
         // First pass: the cell of every kept particle (parked in slot_of, in parallel), noting
-        // whether every kept position lies inside the box (wraps to itself); then the counts per
-        // cell.
+        // whether every stored position lies inside the box and the first outside a closed
+        // axis; then the counts per cell.
         let mut cells_of = std::mem::take(&mut self.slot_of);
         cells_of.resize(n, 0);
         let this = &*self;
-        self.binned_inside = cells_of
+        let (inside, first_outside) = cells_of
             .par_chunks_mut(PIECE)
             .zip(positions.par_chunks(PIECE))
             .enumerate()
             .map(|(piece, (cells, xs))| {
-                let mut inside = true;
+                let (mut inside, mut first_outside) = (true, usize::MAX);
                 for (i, (cell, &x)) in (piece * PIECE..).zip(cells.iter_mut().zip(xs)) {
                     *cell = if keep(i) {
-                        let wrapped = domain.wrap(x);
-                        inside &= wrapped == x;
+                        let stored = if wrap_first { domain.wrap(x) } else { x };
+                        if wrap_first && first_outside == usize::MAX && !domain.contains(stored) {
+                            first_outside = i;
+                        }
+                        let wrapped = domain.wrap(stored);
+                        inside &= wrapped == stored;
                         this.cell_index(this.cell_coords(domain, wrapped)) as u32
                     } else {
                         NOT_BINNED
                     };
                 }
-                inside
+                (inside, first_outside)
             })
-            .reduce(|| true, |a, b| a && b);
+            .reduce(|| (true, usize::MAX), |a, b| (a.0 && b.0, a.1.min(b.1)));
+        self.binned_inside = inside;
         self.slot_of = cells_of;
         // A stable counting sort by cell (each cell's members in storage order) over `pieces`
         // consecutive ranges of particles, counted and placed in parallel: `fill` holds, piece
@@ -307,6 +334,7 @@ impl CellList {
                 }
             },
         );
+        (first_outside != usize::MAX).then_some(first_outside)
     }
 
     /// Bytes of heap memory the grid holds (cells, binned copies, scratch of the parallel build).
@@ -341,7 +369,8 @@ impl CellList {
     /// the particles are being permuted into it, every particle having been binned: particle k
     /// becomes member k, so the grid stays valid for the new storage order and the next
     /// [`CellList::build`] on it that keeps every particle skips binning. The caller permutes
-    /// the particles by `order` before that build.
+    /// the particles by `order`, storing each position wrapped into the box as
+    /// [`CellList::bin_for_sorting`] binned it, before that build.
     pub(crate) fn take_order_for_sorting(&mut self, order: &mut Vec<u32>) {
         std::mem::swap(&mut self.members, order);
         let n = order.len() as u32;

@@ -77,18 +77,22 @@ impl VerletList {
     }
 
     fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {
-        particles.wrap_into(domain)?;
         // The channel of the finest cutoff is built first: its build can reuse the binning of
         // the re-sort's grid, which the next build replaces. (Each list is independent of the
         // order the channels are built in.)
         let finest = self.channels.iter().enumerate().min_by(|(_, a), (_, b)| a.0.cutoff.total_cmp(&b.0.cutoff));
         let first = finest.map(|(k, _)| k);
         if let (true, Some((_, (spec, _)))) = (self.sort, finest) {
+            // Positions are wrapped into the box by the re-sort's own pass.
             let cell = CellList::cell_size(domain, spec.cutoff + self.skin);
-            self.cells.bin(particles.positions(), domain, cell, |_| true);
+            if let Some(i) = self.cells.bin_for_sorting(particles.positions(), domain, cell) {
+                domain.check_inside(particles.ids()[i], domain.wrap(particles.positions()[i]))?;
+            }
             self.cells.take_order_for_sorting(&mut self.permutation);
-            particles.permute(&self.permutation);
+            particles.permute_into_box(&self.permutation, domain);
             self.reordered = true;
+        } else {
+            particles.wrap_into(domain)?;
         }
         let order = first.into_iter().chain((0..self.channels.len()).filter(|&k| Some(k) != first));
         for k in order {
