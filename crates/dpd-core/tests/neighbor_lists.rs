@@ -184,6 +184,29 @@ proptest! {
         prop_assert_eq!(cells(&p, &domain, &spec), brute(&p, &domain, &spec));
     }
 
+    /// A box whose lower corner is not the origin, where wrapping a position just below it gives
+    /// one that wraps again (lo + u rounds up to hi): the re-sort's grid cannot be scanned in
+    /// place, and the build falls back to binned copies with the pairs still exact.
+    #[test]
+    fn a_re_sort_whose_wrapped_positions_wrap_again_gives_the_brute_force_pairs(seed in any::<u64>(), skin in 0.0..0.4f64) {
+        let lo = Vec3::splat(1.1);
+        let domain = Domain::new(lo, lo + Vec3::splat(5.0), [Boundary::Periodic; 3]).unwrap();
+        let unstable = (1..10_000)
+            .map(|k| Vec3::new(lo.x - k as f64 * 1e-16, 3.0, 3.0))
+            .find(|&x| domain.wrap(domain.wrap(x)) != domain.wrap(x));
+        prop_assert!(unstable.is_some(), "no position found whose wrap wraps again");
+        let mut p = random_particles(&domain, 375, seed);
+        p.positions_mut()[11] = unstable.unwrap();
+        let spec = ChannelSpec::within(SpeciesSet::ALL, 1.0);
+        let mut verlet = VerletList::new(skin).unwrap();
+        let id = verlet.add_channel(spec, &domain).unwrap();
+        prop_assert!(verlet.update(&mut p, &domain).unwrap().reordered);
+        let listed: Vec<_> = verlet.pairs(id).canonical_pairs();
+        let distance = |a: u32, b: u32| domain.minimum_image(p.positions()[a as usize] - p.positions()[b as usize]).length();
+        let within: Vec<_> = listed.iter().copied().filter(|&(a, b)| distance(a, b) < spec.cutoff).collect();
+        prop_assert_eq!(within, brute(&p, &domain, &spec));
+    }
+
     /// A cell list built from positions outside the periodic box (half the particles one box
     /// length off along x) marks no row direct whose partners' separations need an image.
     #[test]
