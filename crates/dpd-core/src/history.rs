@@ -89,6 +89,8 @@ pub(crate) struct PairHistory<H> {
     /// Contacts from a restart, to be placed at the next evaluation.
     restored: Option<Vec<(u64, H)>>,
     scratch: Vec<(u64, H)>,
+    /// Reused by the realignment: where each lower id's contacts start in the sorted contacts.
+    first_of_id: Vec<u32>,
 }
 
 impl<H: Copy + Default + PartialEq> PairHistory<H> {
@@ -122,6 +124,25 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
             None => active.extend(self.committed_entries()),
         }
         active.sort_unstable_by_key(|&(k, _)| k);
+        // Sorted by key, the contacts are grouped by their lower id: a pair's state is looked for
+        // among the few contacts of its lower id (ids are below the particle count), not by a
+        // binary search over all of them.
+        let bound = ids.len();
+        let mut first_of_id = std::mem::take(&mut self.first_of_id);
+        first_of_id.clear();
+        first_of_id.resize(bound + 1, 0);
+        for &(k, _) in &active {
+            if let Some(count) = first_of_id.get_mut((k >> 32) as usize + 1) {
+                *count += 1;
+            }
+        }
+        for id in 0..bound {
+            first_of_id[id + 1] += first_of_id[id];
+        }
+        let find = |k: u64| match first_of_id.get((k >> 32) as usize..(k >> 32) as usize + 2) {
+            Some(&[start, end]) => (start as usize..end as usize).find(|&pos| active[pos].0 == k).ok_or(()),
+            _ => active.binary_search_by_key(&k, |&(a, _)| a).map_err(|_| ()),
+        };
         let n = list.particle_count();
         let blocks = n.div_ceil(PairList::BLOCK);
         self.keys.clear();
@@ -135,7 +156,7 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
                 for &j in &list.partners()[list.row(i)] {
                     let k = key(ids[i], ids[j as usize]);
                     self.keys.push(k);
-                    self.committed_index.push(match active.binary_search_by_key(&k, |&(a, _)| a) {
+                    self.committed_index.push(match find(k) {
                         Ok(pos) => {
                             values.push(active[pos].1);
                             values.len() as u32 - 1
@@ -148,6 +169,7 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         self.block_starts.push(self.keys.len());
         self.stamp = list.stamp();
         self.scratch = active;
+        self.first_of_id = first_of_id;
     }
 
     /// The (key, value) of every committed contact.
