@@ -70,7 +70,7 @@ impl VerletList {
         let [first, second] = positions
             .par_iter()
             .zip(&self.reference)
-            .with_min_len(16 * 1024)
+            .with_min_len(4096)
             .fold(|| [0.0f64; 2], |top, (x, x0)| largest_two(top, (*x - *x0).length_squared()))
             .reduce(|| [0.0f64; 2], |a, b| largest_two(largest_two(a, b[0]), b[1]));
         first.sqrt() + second.sqrt() > self.skin
