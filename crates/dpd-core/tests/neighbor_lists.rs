@@ -223,6 +223,36 @@ proptest! {
     }
 }
 
+/// The rebuild check over many particles (its pieces of 4,096): the two largest displacements
+/// decide, whether they lie in one piece or in two, whichever holds the larger, and when the two
+/// are equal.
+#[test]
+fn the_two_largest_displacements_decide_across_and_within_pieces() {
+    let domain = Domain::periodic_cube(20.0).unwrap();
+    let particles = random_particles(&domain, 20_000, 4);
+    // (storage index after the first build's re-sort, move), and whether they exceed the skin.
+    let cases: [(&[(usize, f64)], bool); 8] = [
+        (&[(100, 0.39)], false),
+        (&[(100, 0.39), (15_000, 0.005)], false),
+        (&[(100, 0.2), (15_000, 0.21)], true),
+        (&[(15_000, 0.2), (100, 0.21)], true),
+        (&[(100, 0.2), (101, 0.21)], true),
+        (&[(100, 0.21), (15_000, 0.21)], true),
+        (&[(4_000, 0.21), (4_001, 0.21)], true),
+        (&[(100, 0.1), (15_000, 0.1), (19_999, 0.25), (4_096, 0.14)], false),
+    ];
+    for (moves, exceeds) in cases {
+        let mut p = particles.clone();
+        let mut verlet = VerletList::new(0.4).unwrap();
+        verlet.add_channel(ChannelSpec::within(SpeciesSet::ALL, 1.0), &domain).unwrap();
+        assert!(verlet.update(&mut p, &domain).unwrap().rebuilt);
+        for &(i, by) in moves {
+            p.positions_mut()[i].z += by;
+        }
+        assert_eq!(verlet.update(&mut p, &domain).unwrap().rebuilt, exceeds, "moves {moves:?}");
+    }
+}
+
 #[test]
 fn verlet_skips_rebuild_for_small_moves_and_rebuilds_for_large_ones() {
     let domain = Domain::periodic_cube(6.0).unwrap();

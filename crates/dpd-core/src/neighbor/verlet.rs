@@ -23,6 +23,8 @@ pub struct VerletList {
     permutation: Vec<u32>,
     reordered: bool,
     rebuilds: u64,
+    /// Reused by the rebuild check: the largest squared displacement of each piece.
+    piece_largest: Vec<f64>,
 }
 
 impl VerletList {
@@ -39,6 +41,7 @@ impl VerletList {
             permutation: Vec::new(),
             reordered: false,
             rebuilds: 0,
+            piece_largest: Vec::new(),
         })
     }
 
@@ -53,27 +56,32 @@ impl VerletList {
         self.skin
     }
 
-    fn needs_rebuild(&self, positions: &[Vec3]) -> bool {
+    fn needs_rebuild(&mut self, positions: &[Vec3]) -> bool {
         if !self.valid || positions.len() != self.reference.len() {
             return true;
         }
         // A pair listed as farther than cutoff + skin can come within the cutoff only if the two
-        // particles moved by more than the skin together: compare the two largest displacements
-        // (a parallel reduction; the two largest do not depend on the order).
-        let largest_two = |top: [f64; 2], d2: f64| {
-            if d2 > top[0] {
-                [d2, top[0]]
-            } else {
-                [top[0], top[1].max(d2)]
-            }
-        };
-        let [first, second] = positions
-            .par_iter()
-            .zip(&self.reference)
-            .with_min_len(4096)
-            .fold(|| [0.0f64; 2], |top, (x, x0)| largest_two(top, (*x - *x0).length_squared()))
-            .reduce(|| [0.0f64; 2], |a, b| largest_two(largest_two(a, b[0]), b[1]));
-        first.sqrt() + second.sqrt() > self.skin
+        // particles moved by more than the skin together: compare the two largest displacements.
+        // Each piece's largest is found in lanes (no chain of dependent maxima); the second
+        // largest overall is the largest of the other pieces' or the second of the piece holding
+        // the largest, which one more pass over that piece finds. Neither depends on the split.
+        let mut largest = std::mem::take(&mut self.piece_largest);
+        positions
+            .par_chunks(CHECK_PIECE)
+            .zip(self.reference.par_chunks(CHECK_PIECE))
+            .map(|(xs, x0s)| largest_squared_displacement(xs, x0s))
+            .collect_into_vec(&mut largest);
+        let above = |a: f64, b: f64| if b > a { b } else { a };
+        let (piece, first) =
+            largest.iter().enumerate().fold((0, 0.0), |(k, m), (j, &d2)| if d2 > m { (j, d2) } else { (k, m) });
+        let others = (largest.iter().enumerate()).filter(|&(j, _)| j != piece).fold(0.0, |m, (_, &d2)| above(m, d2));
+        let start = piece * CHECK_PIECE;
+        let end = (start + CHECK_PIECE).min(positions.len());
+        let within = (positions[start..end].iter().zip(&self.reference[start..end]))
+            .fold([0.0f64; 2], |top, (x, x0)| largest_two(top, (*x - *x0).length_squared()));
+        self.piece_largest = largest;
+        debug_assert_eq!(within[0].to_bits(), first.to_bits());
+        first.sqrt() + above(others, within[1]).sqrt() > self.skin
     }
 
     fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {
@@ -109,6 +117,43 @@ impl VerletList {
         self.rebuilds += 1;
         Ok(())
     }
+}
+
+/// Particles per piece of the rebuild check (as the half kicks' pieces, so each thread mostly
+/// reads what it just wrote).
+const CHECK_PIECE: usize = 4096;
+
+/// The two largest of the values folded in so far (`top`) and `d2` (a NaN is passed over).
+fn largest_two(top: [f64; 2], d2: f64) -> [f64; 2] {
+    if d2 > top[0] {
+        [d2, top[0]]
+    } else {
+        [top[0], if d2 > top[1] { d2 } else { top[1] }]
+    }
+}
+
+/// The largest |x − x0|² over a piece (0 if empty; a NaN is passed over), in four independent
+/// lanes.
+fn largest_squared_displacement(xs: &[Vec3], x0s: &[Vec3]) -> f64 {
+    const LANES: usize = 4;
+    let mut lanes = [0.0f64; LANES];
+    let mut lane = |k: usize, x: Vec3, x0: Vec3| {
+        let d2 = (x - x0).length_squared();
+        if d2 > lanes[k] {
+            lanes[k] = d2;
+        }
+    };
+    let (groups, group_refs) = (xs.chunks_exact(LANES), x0s.chunks_exact(LANES));
+    let (rest, rest_refs) = (groups.remainder(), group_refs.remainder());
+    for (g, g0) in groups.zip(group_refs) {
+        for k in 0..LANES {
+            lane(k, g[k], g0[k]);
+        }
+    }
+    for (k, (&x, &x0)) in rest.iter().zip(rest_refs).enumerate() {
+        lane(k, x, x0);
+    }
+    lanes.into_iter().fold(0.0, |m, d2| if d2 > m { d2 } else { m })
 }
 
 impl Neighbor for VerletList {
