@@ -71,17 +71,16 @@ impl VerletList {
             .zip(self.reference.par_chunks(CHECK_PIECE))
             .map(|(xs, x0s)| largest_squared_displacement(xs, x0s))
             .collect_into_vec(&mut largest);
-        let above = |a: f64, b: f64| if b > a { b } else { a };
         let (piece, first) =
             largest.iter().enumerate().fold((0, 0.0), |(k, m), (j, &d2)| if d2 > m { (j, d2) } else { (k, m) });
-        let others = (largest.iter().enumerate()).filter(|&(j, _)| j != piece).fold(0.0, |m, (_, &d2)| above(m, d2));
+        let others = (largest.iter().enumerate()).filter(|&(j, _)| j != piece).fold(0.0, |m, (_, &d2)| larger(m, d2));
         let start = piece * CHECK_PIECE;
         let end = (start + CHECK_PIECE).min(positions.len());
         let within = (positions[start..end].iter().zip(&self.reference[start..end]))
             .fold([0.0f64; 2], |top, (x, x0)| largest_two(top, (*x - *x0).length_squared()));
         self.piece_largest = largest;
         debug_assert_eq!(within[0].to_bits(), first.to_bits());
-        first.sqrt() + above(others, within[1]).sqrt() > self.skin
+        first.sqrt() + larger(others, within[1]).sqrt() > self.skin
     }
 
     fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {
@@ -123,12 +122,22 @@ impl VerletList {
 /// reads what it just wrote).
 const CHECK_PIECE: usize = 4096;
 
+/// The larger of `a` and `b`, passing over a NaN `b` (the check's maxima start at 0 and so never
+/// hold one).
+fn larger(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
 /// The two largest of the values folded in so far (`top`) and `d2` (a NaN is passed over).
 fn largest_two(top: [f64; 2], d2: f64) -> [f64; 2] {
     if d2 > top[0] {
         [d2, top[0]]
     } else {
-        [top[0], if d2 > top[1] { d2 } else { top[1] }]
+        [top[0], larger(top[1], d2)]
     }
 }
 
@@ -137,12 +146,7 @@ fn largest_two(top: [f64; 2], d2: f64) -> [f64; 2] {
 fn largest_squared_displacement(xs: &[Vec3], x0s: &[Vec3]) -> f64 {
     const LANES: usize = 4;
     let mut lanes = [0.0f64; LANES];
-    let mut lane = |k: usize, x: Vec3, x0: Vec3| {
-        let d2 = (x - x0).length_squared();
-        if d2 > lanes[k] {
-            lanes[k] = d2;
-        }
-    };
+    let mut lane = |k: usize, x: Vec3, x0: Vec3| lanes[k] = larger(lanes[k], (x - x0).length_squared());
     let (groups, group_refs) = (xs.chunks_exact(LANES), x0s.chunks_exact(LANES));
     let (rest, rest_refs) = (groups.remainder(), group_refs.remainder());
     for (g, g0) in groups.zip(group_refs) {
@@ -153,7 +157,7 @@ fn largest_squared_displacement(xs: &[Vec3], x0s: &[Vec3]) -> f64 {
     for (k, (&x, &x0)) in rest.iter().zip(rest_refs).enumerate() {
         lane(k, x, x0);
     }
-    lanes.into_iter().fold(0.0, |m, d2| if d2 > m { d2 } else { m })
+    lanes.into_iter().fold(0.0, larger)
 }
 
 impl Neighbor for VerletList {
