@@ -3,9 +3,11 @@
 
 use dpd_core::error::{require_non_negative, require_positive, CoreError, Result};
 use dpd_core::{
-    Pair, PairKernel, PairResult, Particles, Quat, RadiusCutoff, Species, StepContext, TimeStepLimit, Vec3,
+    BatchResults, Pair, PairBatch, PairKernel, PairResult, Particles, Quat, RadiusCutoff, Species, StepContext,
+    TimeStepLimit, Vec3,
 };
 
+use crate::contact::{resolve, Coefficients, ContactInput, Memory, PairCoefficients, StepRule};
 use crate::law::ContactLaw;
 use crate::spring_dashpot::{collision_time, effective_mass, sphere_mass};
 
@@ -126,6 +128,9 @@ pub struct DemKernel {
     species_count: u16,
     roles: Vec<Role>,
     laws: Vec<Option<ContactLaw>>,
+    /// Per (species of i, species of j), row-major: the laws flattened for the contact, kept in
+    /// step with `roles` and `laws` by every builder.
+    coefficients: Vec<PairCoefficients>,
     end: ContactEnd,
     timing: ContactTiming,
     lookahead: f64,
@@ -151,6 +156,7 @@ impl DemKernel {
             species_count,
             roles: vec![Role::None; n],
             laws: vec![None; n * n],
+            coefficients: vec![PairCoefficients::default(); n * n],
             end: ContactEnd::default(),
             timing: ContactTiming::default(),
             lookahead: 0.05,
@@ -197,14 +203,14 @@ impl DemKernel {
             });
         }
         self.roles[k] = Role::Grain { density, min_radius, max_radius, fixed };
-        Ok(self)
+        Ok(self.with_coefficients())
     }
 
     /// Declares `species` a wall species (infinite mass, radius 0; see [`dpd_core::PlaneWalls`]).
     pub fn with_wall(mut self, species: Species) -> Result<Self> {
         let k = self.species_index(species)?;
         self.roles[k] = Role::Wall;
-        Ok(self)
+        Ok(self.with_coefficients())
     }
 
     /// Sets the law between species `a` and `b` (either order; not between two immobile species:
@@ -230,7 +236,19 @@ impl DemKernel {
         let n = self.species_count as usize;
         self.laws[ka * n + kb] = Some(law);
         self.laws[kb * n + ka] = Some(law);
-        Ok(self)
+        Ok(self.with_coefficients())
+    }
+
+    /// The kernel with its coefficient table rebuilt from its roles and laws.
+    fn with_coefficients(mut self) -> Self {
+        let n = self.species_count as usize;
+        self.coefficients = (0..n * n)
+            .map(|k| {
+                let (a, b) = (k / n, k % n);
+                PairCoefficients::new(self.laws[k].as_ref(), self.roles[a].immobile(), self.roles[b].immobile())
+            })
+            .collect();
+        self
     }
 
     /// Sets `law` for every pair of declared species (grain-grain and grain-wall; none between
@@ -366,82 +384,60 @@ impl DemKernel {
     /// before the evaluation instant ((1 − λ) Δt; see [`ContactTiming`]).
     #[inline(always)]
     pub fn contact(&self, pair: &Pair, history: &mut ContactHistory, dt: f64, lead: f64) -> ContactForces {
-        let overlap = pair.i.radius + pair.j.radius - pair.dist;
-        let n = self.species_count as usize;
-        let within_step = self.timing == ContactTiming::WithinStep;
-        let reach = if within_step { self.lookahead } else { 0.0 };
-        let law = match &self.laws[pair.i.species.index() * n + pair.j.species.index()] {
-            Some(law) if overlap + reach > 0.0 && pair.dist > 0.0 => law,
-            _ => {
-                *history = ContactHistory::default();
-                return ContactForces { overlap, ..Default::default() };
-            }
+        let input = ContactInput {
+            r: pair.r.into(),
+            dist: pair.dist,
+            v: pair.v.into(),
+            radius_i: pair.i.radius,
+            radius_j: pair.j.radius,
+            mass_i: pair.i.mass,
+            mass_j: pair.j.mass,
+            spin_i: pair.i.angular_velocity.into(),
+            spin_j: pair.j.angular_velocity.into(),
+            memory: Memory::from(&*history),
+            coefficients: Coefficients::from(self.coefficients_of(pair.i.species, pair.j.species)),
         };
-        let normal = pair.r / pair.dist;
-        // A law exists only when at least one side is mobile (see `with_law`).
-        let m_eff = if pair.j.mass == f64::INFINITY || self.roles[pair.j.species.index()].immobile() {
-            pair.i.mass
-        } else if self.roles[pair.i.species.index()].immobile() {
-            pair.j.mass
-        } else {
-            pair.i.mass * pair.j.mass / (pair.i.mass + pair.j.mass)
-        };
-        let (k_n, c_n) = (law.normal_stiffness, law.normal_damping_for(m_eff));
-        let c_t = law.tangential_damping_for(c_n);
-        let depth = overlap.max(0.0);
-        // Both levers end at one point (l_i + l_j = |r|, also before the spheres touch within
-        // the step), which keeps angular momentum exact.
-        let (lever_i, lever_j) = (pair.i.radius - 0.5 * overlap, pair.j.radius - 0.5 * overlap);
-        let surface = pair.v - (lever_i * pair.i.angular_velocity + lever_j * pair.j.angular_velocity).cross(normal);
-        let approach = -surface.dot(normal);
-        let tangential_velocity = surface + approach * normal;
-        let clamp = |f: f64| if self.end == ContactEnd::ClampedForce { f.max(0.0) } else { f };
-        let (mean_overlap, fraction, rate) = if within_step {
-            let normal = NormalDynamics { k_n, c_n, m_eff, dt, lead };
-            let previous = history.previous_approach.map(|a| (a, history.previous_normal_force));
-            normal.resolve_within_step(overlap, approach, previous, clamp)
-        } else if overlap > 0.0 {
-            (overlap, 1.0, approach)
-        } else {
-            (0.0, 0.0, approach)
-        };
-        if fraction == 0.0 {
-            *history = ContactHistory { previous_approach: within_step.then_some(approach), ..Default::default() };
-            return ContactForces { overlap, ..Default::default() };
-        }
-        let normal_magnitude = clamp(k_n * mean_overlap + c_n * rate * fraction);
-        // Rotate ξ into the current tangent plane, keeping its length, then advance it over the
-        // part of the step in contact.
-        let old = history.displacement;
-        let projected = old - old.dot(normal) * normal;
-        let projected_length = projected.length();
-        let mut xi = if projected_length > 0.0 { projected * (old.length() / projected_length) } else { Vec3::ZERO };
-        xi += tangential_velocity * (fraction * dt);
-        let k_t = law.tangential_stiffness;
-        let damping = c_t * fraction * tangential_velocity;
-        let mut tangential_force = -k_t * xi - damping;
-        let limit = law.friction * normal_magnitude.abs();
-        let trial = tangential_force.length();
-        let sliding = trial > limit;
-        if sliding {
-            tangential_force *= if trial > 0.0 { limit / trial } else { 0.0 };
-            xi = -(tangential_force + damping) / k_t;
-        }
-        *history = ContactHistory {
-            displacement: xi,
-            previous_approach: Some(approach),
-            previous_normal_force: normal_magnitude,
-        };
-        let lever_cross = normal.cross(tangential_force);
+        let out = resolve(&input, &self.rule(dt, lead));
+        *history = out.memory.into();
         ContactForces {
-            overlap,
-            normal,
-            normal_force: normal_magnitude * normal,
-            tangential_force,
-            sliding,
-            torque_i: -lever_i * lever_cross,
-            torque_j: -lever_j * lever_cross,
-            energy: 0.5 * k_n * depth * depth + 0.5 * k_t * xi.length_squared(),
+            overlap: out.overlap,
+            normal: out.normal.into(),
+            normal_force: out.normal_force.into(),
+            tangential_force: out.tangential_force.into(),
+            sliding: out.sliding,
+            torque_i: out.torque_i.into(),
+            torque_j: out.torque_j.into(),
+            energy: out.energy,
+        }
+    }
+
+    /// The flattened law between species `a` and `b` (none for species beyond the table).
+    #[inline(always)]
+    pub(crate) fn coefficients_of(&self, a: Species, b: Species) -> PairCoefficients {
+        let n = self.species_count as usize;
+        if a.index() < n && b.index() < n {
+            self.coefficients[a.index() * n + b.index()]
+        } else {
+            PairCoefficients::default()
+        }
+    }
+
+    /// What every contact of the step prepared by `begin_step` shares.
+    #[inline(always)]
+    pub(crate) fn step_rule(&self) -> StepRule {
+        self.rule(self.dt, self.lead)
+    }
+
+    /// What every contact of a step of length `dt` with forces `lead` after the velocities
+    /// handed in shares.
+    #[inline(always)]
+    pub(crate) fn rule(&self, dt: f64, lead: f64) -> StepRule {
+        StepRule {
+            within_step: self.timing == ContactTiming::WithinStep,
+            clamped: self.end == ContactEnd::ClampedForce,
+            lookahead: self.lookahead,
+            dt,
+            lead,
         }
     }
 
@@ -637,84 +633,10 @@ impl PairKernel for DemKernel {
         let force = c.normal_force + c.tangential_force;
         PairResult { force, torque_i: c.torque_i, torque_j: c.torque_j, energy: c.energy, virial: pair.r.dot(force) }
     }
-}
 
-/// The mean overlap over [−h, h] (counting only the part in contact) and the fraction of the
-/// interval in contact, for an overlap `overlap` at the centre changing at `rate`.
-#[inline]
-fn window_of(overlap: f64, rate: f64, h: f64) -> (f64, f64) {
-    let (lo, hi) = (overlap - rate.abs() * h, overlap + rate.abs() * h);
-    if hi <= 0.0 {
-        (0.0, 0.0)
-    } else if lo >= 0.0 {
-        (overlap, 1.0)
-    } else {
-        let fraction = hi / (hi - lo);
-        (0.5 * hi * fraction, fraction)
-    }
-}
-
-/// The normal motion of one contact over a step, for [`ContactTiming::WithinStep`].
-struct NormalDynamics {
-    k_n: f64,
-    c_n: f64,
-    m_eff: f64,
-    dt: f64,
-    /// (1 − λ) Δt: from the velocities handed in to the evaluation instant.
-    lead: f64,
-}
-
-impl NormalDynamics {
-    /// Resolves the normal contact over the step's force interval [−Δt/2, Δt/2] around the
-    /// evaluation instant, over which the overlap is extrapolated linearly. Returns the mean
-    /// overlap over the interval (counting only the part in contact), the fraction of the
-    /// interval in contact, and the approach rate at the instant.
-    ///
-    /// The rate is estimated as the rate handed in plus the lead times the acceleration the
-    /// pair will have: its acceleration at the previous step, from the change of the rate since
-    /// then (`previous` = last rate and normal force; all forces, gravity and neighbours
-    /// included), corrected for the change of this contact's own force. A resting contact thus
-    /// feels exactly k_n δ, and an isolated collision is integrated as if the dashpot saw the
-    /// end-of-step velocity. Solved exactly when the whole interval is in contact, else by a few
-    /// fixed-point passes.
-    #[inline]
-    fn resolve_within_step(
-        &self,
-        overlap: f64,
-        approach: f64,
-        previous: Option<(f64, f64)>,
-        clamp: impl Fn(f64) -> f64,
-    ) -> (f64, f64, f64) {
-        let Self { k_n, c_n, m_eff, dt, lead } = *self;
-        let h = 0.5 * dt;
-        let (acceleration, previous_force) = match previous {
-            Some((rate, force)) if dt > 0.0 => ((approach - rate) / dt, force),
-            _ => (0.0, 0.0),
-        };
-        let relax = h / m_eff;
-        let explicit = approach + lead * acceleration;
-        if relax * (k_n * h + c_n) >= 0.5 {
-            // A step far beyond t_c/50 (only with a relaxed step limit): the implicit estimate
-            // would not converge, so use the explicit one.
-            let (mean, fraction) = window_of(overlap, explicit, h);
-            return (mean, fraction, explicit);
-        }
-        // rate = base − (h / m_eff) F(rate), with F the mean normal force over the interval.
-        let base = explicit + relax * previous_force;
-        let window = |rate: f64| window_of(overlap, rate, h);
-        let mut rate = (base - relax * k_n * overlap.max(0.0)) / (1.0 + relax * c_n);
-        let (mut mean, mut fraction) = window(rate);
-        if fraction == 1.0 {
-            let force = k_n * overlap + c_n * rate;
-            if clamp(force) != force {
-                rate = base - relax * clamp(force);
-            }
-            return (overlap, 1.0, rate);
-        }
-        for _ in 0..4 {
-            rate = base - relax * clamp(k_n * mean + c_n * rate * fraction);
-            (mean, fraction) = window(rate);
-        }
-        (mean, fraction, rate)
+    /// Eight pairs at a time in the lanes of vector instructions (AVX-512 or AVX2 where the CPU
+    /// has them), bitwise as one by one.
+    fn evaluate_batch(&self, batch: &PairBatch, histories: &mut [ContactHistory], results: &mut BatchResults) {
+        crate::batch::evaluate(self, batch, histories, results);
     }
 }

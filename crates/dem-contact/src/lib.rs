@@ -43,7 +43,10 @@
 //! assert!((vz - 0.5).abs() < 0.02, "{vz}");
 //! ```
 
+mod batch;
+mod contact;
 pub mod kernel;
+mod lanes;
 pub mod law;
 pub mod spring_dashpot;
 

@@ -13,6 +13,10 @@ fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
     (-range..range, -range..range, -range..range).prop_map(|(x, y, z)| Vec3::new(x, y, z))
 }
 
+fn site(index: usize, id: u32, species: u16, mass: f64, radius: f64, angular_velocity: Vec3) -> Site {
+    Site { index, id, species: Species(species), mass, radius, angular_velocity }
+}
+
 fn unit() -> impl Strategy<Value = Vec3> {
     vec3(1.0).prop_filter("non-degenerate", |v| v.length() > 0.1).prop_map(|v| v.normalize())
 }
@@ -51,14 +55,6 @@ fn case(timing: ContactTiming) -> impl Strategy<Value = Case> {
         move |((k_n, e, mu, dt), (ri, rj, mi, mj, si, sj), (n, depth, v, wi, wj), (xi, previous, force))| {
             let overlap = depth * ri.min(rj);
             let dist = ri + rj - overlap;
-            let site = |index, id, species, mass, radius, angular_velocity| Site {
-                index,
-                id,
-                species: Species(species),
-                mass,
-                radius,
-                angular_velocity,
-            };
             Case {
                 kernel: kernel(k_n, e, mu, timing, dt),
                 dt,
@@ -153,6 +149,93 @@ proptest! {
             let mut h = ContactHistory { previous_approach: Some(0.0), ..Default::default() };
             prop_assert_eq!(within.evaluate(&far, &mut h).force, Vec3::ZERO);
         }
+    }
+}
+
+/// A kernel with three laws (grains among themselves, grains on fixed grains, grains on a wall),
+/// each with its own damping rule, and one batch of pairs mixing them.
+fn mixed_kernel(timing: ContactTiming, clamped: bool, dt: f64) -> DemKernel {
+    let mut kernel = DemKernel::new(3)
+        .unwrap()
+        .with_grains(Species(0), 1.0, 2.0, 4.5)
+        .unwrap()
+        .with_fixed_grains(Species(1), 1.0, 2.0, 4.5)
+        .unwrap()
+        .with_wall(Species(2))
+        .unwrap()
+        .with_law(Species(0), Species(0), ContactLaw::new(2.0e4, 0.4, 0.6).unwrap())
+        .unwrap()
+        .with_law(Species(0), Species(1), ContactLaw::with_damping_rate(5.0e4, 30.0, 0.3).unwrap())
+        .unwrap()
+        .with_law(
+            Species(0),
+            Species(2),
+            ContactLaw::with_damping_coefficient(1.0e4, 20.0, 0.8).unwrap().with_tangential_damping(2.0).unwrap(),
+        )
+        .unwrap()
+        .with_timing(timing);
+    if clamped {
+        kernel = kernel.with_contact_end(dem_contact::ContactEnd::ClampedForce);
+    }
+    let domain = Domain::periodic_cube(100.0).unwrap();
+    kernel.begin_step(&StepContext::new(1, dt, 0, &domain));
+    kernel
+}
+
+fn mixed_pair() -> impl Strategy<Value = (Pair, ContactHistory)> {
+    let bodies = (2.0..4.5f64, 2.0..4.5f64, 1.0..1000.0f64, 0u16..4, any::<bool>(), 0u32..100, 0u32..100);
+    let motion = (unit(), -0.05..0.05f64, vec3(2.0), vec3(2.0), vec3(2.0));
+    let memory = (vec3(0.01), proptest::option::of(-2.0..2.0f64), 0.0..1.0e3f64);
+    (bodies, motion, memory).prop_map(
+        |((ri, rj, mi, kind, flip, a, b), (n, depth, v, wi, wj), (xi, previous, force))| {
+            // Kinds: two grains, a grain and a fixed grain, a grain and a wall (radius 0, infinite
+            // mass), and two fixed grains (no law).
+            let (sj, rj, mj) = match kind {
+                0 => (0, rj, 2.0 * mi),
+                1 => (1, rj, 3.0 * mi),
+                2 => (2, 0.0, f64::INFINITY),
+                _ => (1, rj, mi),
+            };
+            let si = if kind == 3 { 1 } else { 0 };
+            let dist = (ri + rj) * (1.0 - depth);
+            let (id_i, id_j) = (a, a + 1 + b);
+            let pair =
+                Pair { r: dist * n, dist, v, i: site(0, id_i, si, mi, ri, wi), j: site(1, id_j, sj, mj, rj, wj) };
+            let history = ContactHistory {
+                displacement: xi - xi.dot(n) * n,
+                previous_approach: previous,
+                previous_normal_force: force,
+            };
+            if flip {
+                (pair.swapped(), ContactHistory { displacement: -history.displacement, ..history })
+            } else {
+                (pair, history)
+            }
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// A batch of up to 32 pairs of mixed laws, orientations, contact states and histories
+    /// (lanes of one law and of several, a partial last group) gives bit for bit what each pair
+    /// gives alone.
+    #[test]
+    fn a_batch_is_bitwise_its_pairs_one_by_one(
+        timing in timing(),
+        clamped in any::<bool>(),
+        dt in 1.0e-4..2.0e-2f64,
+        pairs in proptest::collection::vec(mixed_pair(), 1..=32),
+    ) {
+        let kernel = mixed_kernel(timing, clamped, dt);
+        let (pairs, histories): (Vec<Pair>, Vec<ContactHistory>) = pairs.into_iter().unzip();
+        testkit::pair::batch_consistency(&kernel, &pairs, &histories)?;
+        // One law throughout (the lanes' law read once).
+        let same: Vec<usize> = (0..pairs.len()).filter(|&k| pairs[k].i.species == pairs[k].j.species).collect();
+        let pick = |k: &usize| (pairs[*k], histories[*k]);
+        let (same_pairs, same_histories): (Vec<Pair>, Vec<ContactHistory>) = same.iter().map(pick).unzip();
+        testkit::pair::batch_consistency(&kernel, &same_pairs, &same_histories)?;
     }
 }
 

@@ -7,7 +7,8 @@
 //! * [`neighbor`]: the [`Neighbor`] trait with channels, linked-cell Verlet lists and a
 //!   brute-force reference;
 //! * [`ForceField`], [`PairKernel`] and the generic [`PairField`] adapter (Newton's third law,
-//!   rayon, deterministic accumulation), and [`ForceSum`] to compose fields;
+//!   rayon, deterministic accumulation), and [`ForceSum`] to compose fields; [`batch`]: pairs
+//!   in structure-of-arrays form for kernels that evaluate several at once;
 //! * [`history`]: per-contact kernel state keyed by stable ids (DEM tangential springs);
 //! * [`wall`]: plane walls acting through any pair kernel, and [`body`]: gravity;
 //! * [`dpd`]: the DPD kernel with its parameter helpers, and [`noise`]: counter-based pair noise;
@@ -19,6 +20,7 @@
 //! Writing a force law of your own, choosing its neighbour channel, composing it with the
 //! built-in ones and testing it: `docs/guide.md` in the repository.
 
+pub mod batch;
 pub mod body;
 pub mod domain;
 pub mod dpd;
@@ -40,6 +42,7 @@ pub use glam::DVec3 as Vec3;
 /// The library's rotation type (a unit quaternion, double precision).
 pub use glam::DQuat as Quat;
 
+pub use batch::{BatchResults, PairBatch, BATCH_CAPACITY};
 pub use body::{BalancedForce, Gravity, PoiseuilleForce};
 pub use domain::{Boundary, Domain, Reflection};
 pub use error::{CoreError, Result};

@@ -1,5 +1,6 @@
 //! Pair kernels and the generic adapter that runs any kernel over a neighbour channel.
 
+use crate::batch::{BatchResults, PairBatch};
 use crate::error::{CoreError, Result};
 use crate::force::{Accumulators, Channels, ForceField, StepContext, TimeStepLimit};
 use crate::history::{HistoryEntry, PairHistory};
@@ -212,6 +213,22 @@ pub trait PairKernel: Send + Sync + 'static {
     /// committed at the previous step (default for a new contact); the kernel leaves in it the
     /// state after this step (default when the contact has ended).
     fn evaluate(&self, pair: &Pair, history: &mut Self::History) -> PairResult;
+
+    /// Evaluates every pair k of `batch` with `histories[k]` (one per pair of the batch) into
+    /// result k of `results`, each exactly as [`evaluate_oriented`] would, to the bit: the pair
+    /// as given, the lower stable id presented as i. [`PairField`] hands a kernel with history
+    /// the contacts of a few rows at a time through it, so a kernel may override it to evaluate
+    /// several pairs at once in the lanes of vector instructions (the batch keeps each quantity
+    /// in its own array). The default evaluates them one by one. The `testkit` crate's
+    /// `batch_consistency` check, part of `check_pair`, compares the two.
+    fn evaluate_batch(&self, batch: &PairBatch, histories: &mut [Self::History], results: &mut BatchResults)
+    where
+        Self: Sized,
+    {
+        for (k, history) in histories.iter_mut().enumerate().take(batch.len()) {
+            results.set(k, &evaluate_oriented(self, &batch.pair(k), history));
+        }
+    }
 }
 
 /// Evaluates `kernel` on `pair`, presenting the pair with the lower stable id as i when the

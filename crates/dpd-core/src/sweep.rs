@@ -9,9 +9,10 @@
 //! collects a row's interacting pairs, which are then evaluated out of line, so the scan's loop
 //! makes no call and runs with its values in registers.
 
+use crate::batch::{BatchResults, PairBatch, BATCH_CAPACITY};
 use crate::history::NONE;
 use crate::neighbor::PairList;
-use crate::pair::{evaluate_oriented, Pair, PairKernel, RadiusCutoff, Site};
+use crate::pair::{evaluate_oriented, Pair, PairKernel, PairResult, RadiusCutoff, Site};
 use crate::particles::ParticleView;
 use crate::{Domain, Vec3};
 
@@ -99,7 +100,6 @@ fn prefetch<T>(address: *const T) {
 /// Particle i of the row being scanned.
 #[derive(Clone, Copy)]
 struct RowOrigin {
-    index: usize,
     velocity: Vec3,
     site: Site,
 }
@@ -108,7 +108,7 @@ impl RowOrigin {
     /// Particle `i` of the view, its angular velocity read if `spin`.
     #[inline(always)]
     fn of(p: &ParticleView<'_>, i: usize, spin: bool) -> Self {
-        Self { index: i, velocity: p.velocities[i], site: Site::with_spin(p, i, spin) }
+        Self { velocity: p.velocities[i], site: Site::with_spin(p, i, spin) }
     }
 }
 
@@ -131,22 +131,24 @@ struct Candidate {
 /// order of the rows and slots, and a row's reaction is added to its particle before any later
 /// row's pair is evaluated, so every accumulator receives its terms in the same order as when
 /// each pair is evaluated during the scan.
-struct Pending {
-    items: [Candidate; Pending::CAPACITY],
+struct Pending<H> {
+    items: [Candidate; BATCH_CAPACITY],
     len: usize,
     /// The rows (particle i) of the pending candidates, in order (the first may be a row carried
     /// over with none of its pairs pending: one more than the candidates).
-    origins: [usize; Pending::CAPACITY + 1],
+    origins: [usize; BATCH_CAPACITY + 1],
     rows: usize,
     /// Whether the scan of the last row in `origins` goes on (its sums then carry over).
     last_open: bool,
     /// The reaction and torque on the first row's particle from its pairs evaluated before.
     carried: (Vec3, Vec3),
+    /// The candidates' pairs, histories and results when evaluated.
+    batch: PairBatch,
+    states: [H; BATCH_CAPACITY],
+    results: BatchResults,
 }
 
-impl Pending {
-    const CAPACITY: usize = 32;
-
+impl<H> Pending<H> {
     /// Appends `candidate` of row `i`, registering the row first if it is new.
     #[inline(always)]
     fn push(&mut self, mut candidate: Candidate, i: usize) {
@@ -161,20 +163,23 @@ impl Pending {
     }
 
     fn is_full(&self) -> bool {
-        self.len == Self::CAPACITY
+        self.len == BATCH_CAPACITY
     }
 }
 
-impl Default for Pending {
+impl<H: Copy + Default> Default for Pending<H> {
     fn default() -> Self {
         let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0, origin: 0 };
         Self {
-            items: [none; Self::CAPACITY],
+            items: [none; BATCH_CAPACITY],
             len: 0,
-            origins: [0; Self::CAPACITY + 1],
+            origins: [0; BATCH_CAPACITY + 1],
             rows: 0,
             last_open: false,
             carried: (Vec3::ZERO, Vec3::ZERO),
+            batch: PairBatch::new(),
+            states: [H::default(); BATCH_CAPACITY],
+            results: BatchResults::default(),
         }
     }
 }
@@ -257,7 +262,7 @@ impl<K: PairKernel> Sweep<'_, K> {
         let rule = self.radius_rule.unwrap_or(RadiusCutoff { slope: 0.0, offset: 0.0 });
         let ns = self.species_count;
         let mut sums = Sums::default();
-        let mut pending = Pending::default();
+        let mut pending = Pending::<K::History>::default();
         for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
             let row = self.list.row(i);
             if row.is_empty() {
@@ -297,8 +302,14 @@ impl<K: PairKernel> Sweep<'_, K> {
                     let candidate = Candidate { j, slot, r, r2, origin: 0 };
                     if let Some(origin) = &origin {
                         // SAFETY: forwarded from the caller.
-                        unsafe { self.interact(kernel, p, committed, origin, candidate, &mut sums) };
+                        unsafe { self.interact(kernel, p, origin, candidate, &mut sums) };
                     } else {
+                        // What the batch's evaluation reads and writes of j, asked for now: it
+                        // arrives while the scan goes on.
+                        prefetch(p.velocities.as_ptr().wrapping_add(j));
+                        prefetch(p.angular_velocities.as_ptr().wrapping_add(j));
+                        prefetch(self.forces.address(j));
+                        prefetch(self.torques.address(j));
                         pending.push(candidate, i);
                         if pending.is_full() {
                             // SAFETY: forwarded from the caller.
@@ -342,9 +353,11 @@ impl<K: PairKernel> Sweep<'_, K> {
         }
     }
 
-    /// [`Sweep::interact`] for each pending candidate in turn, out of line (kernels with
-    /// history), adding each completed row's reaction to its particle; empties `pending` but for
-    /// a row still being scanned, whose sums carry over. `sums` collects the energy and virial.
+    /// Evaluates the pending candidates in one batch ([`PairKernel::evaluate_batch`]; kernels
+    /// with history), then scatters their results in order, adding each completed row's
+    /// reaction to its particle and recording each pair's new history; empties `pending` but
+    /// for a row still being scanned, whose sums carry over. `sums` collects the energy and
+    /// virial.
     ///
     /// # Safety
     /// As [`Sweep::interact`], for every pending candidate.
@@ -354,91 +367,120 @@ impl<K: PairKernel> Sweep<'_, K> {
         kernel: &K,
         p: &ParticleView<'_>,
         committed: &[K::History],
-        pending: &mut Pending,
+        pending: &mut Pending<K::History>,
         sums: &mut Sums,
     ) {
+        let len = pending.len;
+        let batch = &mut pending.batch;
+        batch.clear();
+        let mut row = usize::MAX;
+        let mut origin = RowOrigin::of(p, pending.origins[0], !K::CENTRAL);
+        for (candidate, state) in pending.items[..len].iter().zip(&mut pending.states) {
+            if candidate.origin != row {
+                row = candidate.origin;
+                origin = RowOrigin::of(p, pending.origins[row], !K::CENTRAL);
+            }
+            let Candidate { j, r, r2, slot, .. } = *candidate;
+            let site = Site::with_spin(p, j, !K::CENTRAL);
+            batch.push_parts(r, r2.sqrt(), origin.velocity - p.velocities[j], &origin.site, &site);
+            *state = match self.committed_index.get(slot) {
+                Some(&index) if index != NONE => committed[index as usize],
+                _ => K::History::default(),
+            };
+        }
+        let states = &mut pending.states[..len];
+        kernel.evaluate_batch(&pending.batch, states, &mut pending.results);
         // Rows without a pending pair (but a carried first one) have their reaction added as
         // the walk passes them.
         let (mut row, mut reaction) = (0, pending.carried);
-        let mut origin = RowOrigin::of(p, pending.origins[0], !K::CENTRAL);
-        for k in 0..pending.len {
-            let candidate = pending.items[k];
-            while candidate.origin != row {
+        let mut origin = pending.origins[0];
+        for k in 0..len {
+            let Candidate { j, slot, origin: candidate_row, .. } = pending.items[k];
+            while candidate_row != row {
                 // SAFETY: the row belongs to the caller's block.
-                unsafe { self.add_reaction(origin.index, reaction.0, reaction.1) };
+                unsafe { self.add_reaction(origin, reaction.0, reaction.1) };
                 (row, reaction) = (row + 1, (Vec3::ZERO, Vec3::ZERO));
-                origin = RowOrigin::of(p, pending.origins[row], !K::CENTRAL);
+                origin = pending.origins[row];
             }
             (sums.force, sums.torque) = reaction;
             // SAFETY: forwarded from the caller.
-            unsafe { self.interact(kernel, p, committed, &origin, candidate, sums) };
+            unsafe {
+                self.scatter(j, &pending.results.get(k), sums);
+                let mut index = NONE;
+                let state = pending.states[k];
+                if state != K::History::default() {
+                    let block = origin / PairList::BLOCK;
+                    self.current_values.update(block, |values| {
+                        index = values.len() as u32;
+                        values.push(state);
+                    });
+                }
+                self.current_index.update(slot, |i| *i = index);
+            }
             reaction = (sums.force, sums.torque);
         }
         // The last row: carried over if its scan goes on.
         if pending.last_open {
-            pending.origins[0] = origin.index;
+            pending.origins[0] = origin;
             pending.carried = reaction;
         } else {
             // SAFETY: the row belongs to the caller's block.
-            unsafe { self.add_reaction(origin.index, reaction.0, reaction.1) };
+            unsafe { self.add_reaction(origin, reaction.0, reaction.1) };
             pending.carried = (Vec3::ZERO, Vec3::ZERO);
         }
         pending.rows = usize::from(pending.last_open);
         pending.len = 0;
     }
 
-    /// Evaluates the pair (origin, candidate) of the particles `p` (the sweep's view cut to
-    /// length), adds the reaction on i to `sums`, scatters the one on j, and records the pair's
-    /// new history.
-    ///
-    /// # Safety
-    /// As [`Sweep::block`]; the candidate's slot belongs to the row of `origin`, in the block
-    /// `committed` belongs to.
+    /// The pair (origin, candidate) of the particles `p` (the sweep's view cut to length).
     #[inline(always)]
-    unsafe fn interact(
-        &self,
-        kernel: &K,
-        p: &ParticleView<'_>,
-        committed: &[K::History],
-        origin: &RowOrigin,
-        candidate: Candidate,
-        sums: &mut Sums,
-    ) {
-        let Candidate { j, slot, r, r2, .. } = candidate;
-        let pair = Pair {
+    fn pair_of(p: &ParticleView<'_>, origin: &RowOrigin, candidate: &Candidate) -> Pair {
+        let Candidate { j, r, r2, .. } = *candidate;
+        Pair {
             r,
             dist: r2.sqrt(),
             v: origin.velocity - p.velocities[j],
             i: origin.site,
             j: Site::with_spin(p, j, !K::CENTRAL),
-        };
-        let mut state = match self.committed_index.get(slot) {
-            Some(&k) if Self::STATEFUL && k != NONE => committed[k as usize],
-            _ => K::History::default(),
-        };
-        let res = evaluate_oriented(kernel, &pair, &mut state);
+        }
+    }
+
+    /// Adds `res` (of a pair with partner `j`) to the row's sums and scatters its reaction on j.
+    ///
+    /// # Safety
+    /// As [`Sweep::block`]: j is touched only by the caller's block within the current phase.
+    #[inline(always)]
+    unsafe fn scatter(&self, j: usize, res: &PairResult, sums: &mut Sums) {
         sums.energy += res.energy;
         sums.virial += res.virial;
         sums.force += res.force;
-        // SAFETY: j is touched only by this block within the current phase, and the slot and
-        // the block's history array belong to row i of this block (the caller's contract).
+        // SAFETY: forwarded from the caller.
         unsafe {
             self.forces.update(j, |f| *f -= res.force);
             if !K::CENTRAL && self.with_torque {
                 sums.torque += res.torque_i;
                 self.torques.update(j, |t| *t += res.torque_j);
             }
-            if Self::STATEFUL {
-                let mut k = NONE;
-                if state != K::History::default() {
-                    let block = origin.index / PairList::BLOCK;
-                    self.current_values.update(block, |values| {
-                        k = values.len() as u32;
-                        values.push(state);
-                    });
-                }
-                self.current_index.update(slot, |index| *index = k);
-            }
         }
+    }
+
+    /// Evaluates the pair (origin, candidate) of a kernel without history, adds the reaction
+    /// on i to `sums` and scatters the one on j.
+    ///
+    /// # Safety
+    /// As [`Sweep::block`]; the candidate belongs to the row of `origin`.
+    #[inline(always)]
+    unsafe fn interact(
+        &self,
+        kernel: &K,
+        p: &ParticleView<'_>,
+        origin: &RowOrigin,
+        candidate: Candidate,
+        sums: &mut Sums,
+    ) {
+        let pair = Self::pair_of(p, origin, &candidate);
+        let res = evaluate_oriented(kernel, &pair, &mut K::History::default());
+        // SAFETY: forwarded from the caller.
+        unsafe { self.scatter(candidate.j, &res, sums) };
     }
 }

@@ -6,7 +6,7 @@
 //! The tolerances are rounding-level ([`ROUNDING`]) except for the finite-difference gradient
 //! ([`potential`]).
 
-use dpd_core::{Pair, PairKernel, PairResult, Quat, Vec3};
+use dpd_core::{evaluate_oriented, BatchResults, Pair, PairBatch, PairKernel, PairResult, Quat, Vec3, BATCH_CAPACITY};
 
 use crate::violation::Violation;
 
@@ -51,7 +51,8 @@ impl Claims {
 }
 
 /// Runs every check the law claims: always [`third_law`], [`angular_momentum`], [`cutoff`],
-/// [`rotation_invariance`] (by a fixed, generic rotation) and [`storage_independence`];
+/// [`rotation_invariance`] (by a fixed, generic rotation), [`storage_independence`] and
+/// [`batch_consistency`] (the pair from both sides in one batch);
 /// [`dissipation`], [`central`], [`potential`] and [`coulomb`] when claimed; [`central`] and
 /// [`spin_independence`] also whenever the kernel declares [`PairKernel::CENTRAL`], and
 /// [`exact_exchange`] whenever it declares [`PairKernel::ODD_UNDER_EXCHANGE`].
@@ -84,6 +85,65 @@ pub fn check_pair<K: PairKernel>(
     }
     if let Some(mu) = claims.friction {
         coulomb(kernel, pair, history, mu)?;
+    }
+    // The pair seen from either side, in a batch of several lane groups with a partial last one.
+    let (pairs, histories): (Vec<Pair>, Vec<K::History>) = (0..11)
+        .map(|k| if k % 2 == 0 { (*pair, *history) } else { (pair.swapped(), kernel.mirror_history(history)) })
+        .unzip();
+    batch_consistency(kernel, &pairs, &histories)
+}
+
+/// The batch entry point against one pair at a time: [`PairKernel::evaluate_batch`] on
+/// `pairs` (at most [`BATCH_CAPACITY`]; the rest are not checked) with `histories` gives,
+/// bit for bit, the results of [`evaluate_oriented`] on each pair in turn, and equal histories.
+///
+/// ```
+/// use dpd_core::{BatchResults, Pair, PairBatch, PairKernel, PairResult, Site, Species, Vec3};
+/// /// A spring that counts its evaluations, with a batch entry that forgets to count.
+/// struct Counting;
+/// impl PairKernel for Counting {
+///     type History = u32;
+///     fn species_count(&self) -> u16 { 1 }
+///     fn cutoff(&self, _: Species, _: Species) -> Option<f64> { Some(1.0) }
+///     fn evaluate(&self, pair: &Pair, calls: &mut u32) -> PairResult {
+///         *calls += 1;
+///         PairResult { force: (1.0 - pair.dist) * pair.r / pair.dist, ..Default::default() }
+///     }
+///     fn evaluate_batch(&self, batch: &PairBatch, _: &mut [u32], results: &mut BatchResults) {
+///         for k in 0..batch.len() {
+///             results.set(k, &self.evaluate(&batch.pair(k), &mut 0));
+///         }
+///     }
+/// }
+/// let site = |index, id| Site { index, id, species: Species(0), mass: 1.0, radius: 0.5, angular_velocity: Vec3::ZERO };
+/// let pair = Pair { r: 0.5 * Vec3::X, dist: 0.5, v: Vec3::ZERO, i: site(0, 1), j: site(1, 2) };
+/// let broken = testkit::pair::batch_consistency(&Counting, &[pair], &[3]).unwrap_err();
+/// assert!(broken.detail.contains("history"), "{broken}");
+/// ```
+pub fn batch_consistency<K: PairKernel>(kernel: &K, pairs: &[Pair], histories: &[K::History]) -> Result<(), Violation> {
+    const CHECK: &str = "batch consistency (PairKernel::evaluate_batch)";
+    let count = pairs.len().min(histories.len()).min(BATCH_CAPACITY);
+    let Some(batch) = PairBatch::of(&pairs[..count]) else { return Ok(()) };
+    let mut batched = histories[..count].to_vec();
+    let mut results = BatchResults::default();
+    kernel.evaluate_batch(&batch, &mut batched, &mut results);
+    let bits = |r: &PairResult| {
+        let mut out = vec![r.energy.to_bits(), r.virial.to_bits()];
+        out.extend([r.force, r.torque_i, r.torque_j].iter().flat_map(|v| v.to_array().map(f64::to_bits)));
+        out
+    };
+    for (k, (pair, history)) in pairs.iter().zip(histories).take(count).enumerate() {
+        let mut alone = *history;
+        let want = evaluate_oriented(kernel, pair, &mut alone);
+        let got = results.get(k);
+        if bits(&got) != bits(&want) {
+            let detail = format!("pair {k} of {count}: F = {} in the batch, {} alone", got.force, want.force);
+            return Err(Violation::for_pair(CHECK, pair, detail));
+        }
+        if batched[k] != alone {
+            let detail = format!("pair {k} of {count}: the batch left another history than the pair alone");
+            return Err(Violation::for_pair(CHECK, pair, detail));
+        }
     }
     Ok(())
 }

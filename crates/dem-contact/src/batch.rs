@@ -1,0 +1,178 @@
+//! The contact law over a batch of pairs, four at a time in the lanes of AVX registers where
+//! the CPU has AVX2 (checked at run time), one by one elsewhere: the batch's arrays are loaded
+//! four pairs at a time, resolved by the one law of [`crate::contact`], and stored back, so
+//! every pair gets bitwise what [`DemKernel::contact`] gives it alone.
+
+use dpd_core::{BatchResults, PairBatch};
+
+use crate::{ContactHistory, DemKernel};
+
+/// Evaluates the pairs of `batch` with `histories` into `results`, as
+/// [`dpd_core::evaluate_oriented`] with the kernel's `evaluate` would: in lanes where the CPU
+/// has AVX2, else one by one.
+pub(crate) fn evaluate(
+    kernel: &DemKernel,
+    batch: &PairBatch,
+    histories: &mut [ContactHistory],
+    results: &mut BatchResults,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { avx2::evaluate(kernel, batch, histories, results) };
+    }
+    for (k, history) in histories.iter_mut().enumerate().take(batch.len()) {
+        results.set(k, &dpd_core::evaluate_oriented(kernel, &batch.pair(k), history));
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use dpd_core::{BatchResults, PairBatch, Vec3, BATCH_CAPACITY};
+
+    use crate::contact::{resolve, Coefficients, ContactInput, Memory, PairCoefficients};
+    use crate::lanes::{F64x4, Real, LANES, V3};
+    use crate::{ContactHistory, DemKernel};
+
+    const _: () = assert!(BATCH_CAPACITY % LANES == 0, "a batch is a whole number of lane groups");
+
+    /// [`super::evaluate`] four pairs at a time.
+    ///
+    /// # Safety
+    /// The CPU supports AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn evaluate(
+        kernel: &DemKernel,
+        batch: &PairBatch,
+        histories: &mut [ContactHistory],
+        results: &mut BatchResults,
+    ) {
+        let count = batch.len().min(histories.len());
+        let rule = kernel.step_rule();
+        for start in (0..count).step_by(LANES) {
+            let used = (count - start).min(LANES);
+            let lanes = |a: &[f64; BATCH_CAPACITY]| F64x4::load(a, start);
+            let vector = |a: &[[f64; BATCH_CAPACITY]; 3]| V3::new(lanes(&a[0]), lanes(&a[1]), lanes(&a[2]));
+            // The law sees the lower id as i: a pair listed the other way round is evaluated
+            // as given with its spring reversed (the law is odd under the exchange).
+            let [id_i, id_j] = &batch.id;
+            let mirrored = F64x4::from_bits(
+                (0..LANES).fold(0, |bits, l| bits | u32::from(id_i[start + l] > id_j[start + l]) << l),
+            );
+            // Lanes past the batch's end compute on whatever the batch holds there; their
+            // results are not used.
+            let memory = gather_memory(&histories[start..start + used]);
+            let memory =
+                Memory { displacement: V3::select(mirrored, -memory.displacement, memory.displacement), ..memory };
+            let input = ContactInput {
+                r: vector(&batch.r),
+                dist: lanes(&batch.dist),
+                v: vector(&batch.v),
+                radius_i: lanes(&batch.radius[0]),
+                radius_j: lanes(&batch.radius[1]),
+                mass_i: lanes(&batch.mass[0]),
+                mass_j: lanes(&batch.mass[1]),
+                spin_i: vector(&batch.angular_velocity[0]),
+                spin_j: vector(&batch.angular_velocity[1]),
+                memory,
+                coefficients: gather_coefficients(kernel, batch, start, used),
+            };
+            let out = resolve(&input, &rule);
+            let force = out.normal_force + out.tangential_force;
+            let store_vector = |a: &mut [[f64; BATCH_CAPACITY]; 3], v: V3<F64x4>| {
+                v.x.store(&mut a[0], start);
+                v.y.store(&mut a[1], start);
+                v.z.store(&mut a[2], start);
+            };
+            store_vector(&mut results.force, force);
+            store_vector(&mut results.torque_i, out.torque_i);
+            store_vector(&mut results.torque_j, out.torque_j);
+            out.energy.store(&mut results.energy, start);
+            input.r.dot(force).store(&mut results.virial, start);
+            let memory = out.memory;
+            let displacement = V3::select(mirrored, -memory.displacement, memory.displacement);
+            let (x, y, z) = (displacement.x.to_array(), displacement.y.to_array(), displacement.z.to_array());
+            let (known, approach, force) = (
+                memory.has_previous.bits(),
+                memory.previous_approach.to_array(),
+                memory.previous_normal_force.to_array(),
+            );
+            for (l, history) in histories[start..start + used].iter_mut().enumerate() {
+                *history = ContactHistory {
+                    displacement: Vec3::new(x[l], y[l], z[l]),
+                    previous_approach: (known >> l & 1 == 1).then_some(approach[l]),
+                    previous_normal_force: force[l],
+                };
+            }
+        }
+    }
+
+    /// The memory of up to four contacts in lanes (the rest: none).
+    #[inline(always)]
+    fn gather_memory(histories: &[ContactHistory]) -> Memory<F64x4> {
+        let mut columns = [[0.0; LANES]; 5];
+        let mut known = 0;
+        for (l, h) in histories.iter().enumerate() {
+            let d = h.displacement;
+            (columns[0][l], columns[1][l], columns[2][l]) = (d.x, d.y, d.z);
+            columns[3][l] = h.previous_approach.unwrap_or(0.0);
+            columns[4][l] = h.previous_normal_force;
+            known |= u32::from(h.previous_approach.is_some()) << l;
+        }
+        let lanes = |k: usize| F64x4::load(&columns[k], 0);
+        Memory {
+            displacement: V3::new(lanes(0), lanes(1), lanes(2)),
+            has_previous: F64x4::from_bits(known),
+            previous_approach: lanes(3),
+            previous_normal_force: lanes(4),
+        }
+    }
+
+    /// The laws of the `used` pairs of `batch` from `start` in lanes (the others repeat the
+    /// first's). A group of one species pair, the usual case, reads its law once.
+    #[inline(always)]
+    fn gather_coefficients(kernel: &DemKernel, batch: &PairBatch, start: usize, used: usize) -> Coefficients<F64x4> {
+        let [si, sj] = &batch.species;
+        let law = |l: usize| kernel.coefficients_of(si[start + l.min(used - 1)], sj[start + l.min(used - 1)]);
+        let first = law(0);
+        if (1..used).all(|l| si[start + l] == si[start] && sj[start + l] == sj[start]) {
+            return splat(first);
+        }
+        let laws: [PairCoefficients; LANES] = std::array::from_fn(law);
+        let value = |f: &dyn Fn(&PairCoefficients) -> f64| F64x4::load(&laws.map(|c| f(&c)), 0);
+        let flag = |f: &dyn Fn(&PairCoefficients) -> bool| {
+            F64x4::from_bits(laws.iter().enumerate().fold(0, |bits, (l, c)| bits | u32::from(f(c)) << l))
+        };
+        Coefficients {
+            exists: flag(&|c| c.exists),
+            immobile_i: flag(&|c| c.immobile_i),
+            immobile_j: flag(&|c| c.immobile_j),
+            normal_stiffness: value(&|c| c.normal_stiffness),
+            tangential_stiffness: value(&|c| c.tangential_stiffness),
+            friction: value(&|c| c.friction),
+            damping: value(&|c| c.damping),
+            by_restitution: flag(&|c| c.by_restitution),
+            by_rate: flag(&|c| c.by_rate),
+            explicit_tangential_damping: flag(&|c| c.tangential_damping.is_some()),
+            tangential_damping: value(&|c| c.tangential_damping.unwrap_or(0.0)),
+        }
+    }
+
+    /// One law in every lane.
+    #[inline(always)]
+    fn splat(c: PairCoefficients) -> Coefficients<F64x4> {
+        Coefficients {
+            exists: F64x4::mask(c.exists),
+            immobile_i: F64x4::mask(c.immobile_i),
+            immobile_j: F64x4::mask(c.immobile_j),
+            normal_stiffness: F64x4::splat(c.normal_stiffness),
+            tangential_stiffness: F64x4::splat(c.tangential_stiffness),
+            friction: F64x4::splat(c.friction),
+            damping: F64x4::splat(c.damping),
+            by_restitution: F64x4::mask(c.by_restitution),
+            by_rate: F64x4::mask(c.by_rate),
+            explicit_tangential_damping: F64x4::mask(c.tangential_damping.is_some()),
+            tangential_damping: F64x4::splat(c.tangential_damping.unwrap_or(0.0)),
+        }
+    }
+}
