@@ -37,6 +37,21 @@ impl<T> DisjointWrites<T> {
         self.ptr.wrapping_add(k)
     }
 
+    /// Sets elements `range` to `value`.
+    ///
+    /// # Safety
+    /// `range` must lie within the slice (checked only in debug builds), and no other thread may
+    /// access those indices while this runs.
+    #[inline(always)]
+    pub(crate) unsafe fn fill(&self, range: std::ops::Range<usize>, value: T)
+    where
+        T: Copy,
+    {
+        debug_assert!(range.start <= range.end && range.end <= self.len);
+        // SAFETY: in bounds and exclusive (the caller's contract).
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }.fill(value);
+    }
+
     /// Applies `change` to element `k`.
     ///
     /// # Safety
@@ -263,7 +278,15 @@ impl<K: PairKernel> Sweep<'_, K> {
         let ns = self.species_count;
         let mut sums = Sums::default();
         let mut pending = Pending::<K::History>::default();
-        for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
+        let rows = block * BLOCK..((block + 1) * BLOCK).min(n);
+        if Self::STATEFUL && !rows.is_empty() {
+            // No slot holds a state until its pair is evaluated (which sets the slot's own), so
+            // the scan writes nothing for the pairs out of reach.
+            let slots = self.list.row(rows.start).start..self.list.row(rows.end - 1).end;
+            // SAFETY: the slots are those of this block's rows.
+            unsafe { current_index.fill(slots, NONE) };
+        }
+        for i in rows {
             let row = self.list.row(i);
             if row.is_empty() {
                 continue;
@@ -316,9 +339,6 @@ impl<K: PairKernel> Sweep<'_, K> {
                             unsafe { self.interact_pending(kernel, p, committed, &mut pending, &mut sums) };
                         }
                     }
-                } else if Self::STATEFUL {
-                    // SAFETY: the slot belongs to row i of this block.
-                    unsafe { current_index.update(slot, |index| *index = NONE) };
                 }
             }
             if Self::STATEFUL {
