@@ -393,7 +393,9 @@ impl<K: PairKernel> Sweep<'_, K> {
         let len = pending.len;
         let batch = &mut pending.batch;
         batch.clear();
-        let mut row = usize::MAX;
+        // The first row's particle (the first candidates' unless that row was carried over
+        // with none of its pairs pending).
+        let mut row = 0;
         let mut origin = RowOrigin::of(p, pending.origins[0], !K::CENTRAL);
         for (candidate, state) in pending.items[..len].iter().zip(&mut pending.states) {
             if candidate.origin != row {
