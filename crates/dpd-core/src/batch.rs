@@ -2,6 +2,7 @@
 //! pairs at once ([`crate::PairKernel::evaluate_batch`]): one array per quantity, so a kernel
 //! loads the same quantity of consecutive pairs with one vector instruction.
 
+use crate::error::{CoreError, Result};
 use crate::pair::{Pair, PairResult, Site};
 use crate::particles::Species;
 use crate::Vec3;
@@ -64,16 +65,15 @@ impl PairBatch {
     /// use dpd_core::{Pair, PairBatch, Site, Species, Vec3};
     /// let site = |index, id| Site { index, id, species: Species(0), mass: 1.0, radius: 0.5, angular_velocity: Vec3::ZERO };
     /// let pair = Pair { r: Vec3::X, dist: 1.0, v: Vec3::ZERO, i: site(0, 7), j: site(1, 3) };
-    /// let batch = PairBatch::of(&[pair, pair.swapped()]).unwrap();
+    /// let mut batch = PairBatch::of(&[pair, pair.swapped()]).unwrap();
     /// assert_eq!((batch.len(), batch.pair(1)), (2, pair.swapped()));
+    /// while batch.push(&pair).is_ok() {}
+    /// assert!(batch.is_full() && PairBatch::of(&[pair; 33]).is_none());
     /// ```
     pub fn of(pairs: &[Pair]) -> Option<Self> {
         let mut batch = Self::new();
         for pair in pairs {
-            if batch.is_full() {
-                return None;
-            }
-            batch.push(pair);
+            batch.push(pair).ok()?;
         }
         Some(batch)
     }
@@ -98,20 +98,28 @@ impl PairBatch {
         self.len = 0;
     }
 
-    /// Appends `pair`.
-    ///
-    /// # Panics
-    /// If it is full.
-    pub fn push(&mut self, pair: &Pair) {
+    /// Appends `pair`; an error if the batch is full.
+    pub fn push(&mut self, pair: &Pair) -> Result<()> {
+        if self.is_full() {
+            return Err(CoreError::OutOfRange {
+                field: "pairs in a PairBatch",
+                value: (BATCH_CAPACITY + 1) as f64,
+                allowed: "at most BATCH_CAPACITY (32)",
+            });
+        }
         self.push_parts(pair.r, pair.dist, pair.v, &pair.i, &pair.j);
+        Ok(())
     }
 
     /// Appends the pair of separation `r`, distance `dist` and relative velocity `v` between
     /// `i` and `j` (a [`Pair`] not made).
+    ///
+    /// # Panics
+    /// If the batch is full (the sweep fills at most [`BATCH_CAPACITY`]).
     #[inline(always)]
     pub(crate) fn push_parts(&mut self, r: Vec3, dist: f64, v: Vec3, i: &Site, j: &Site) {
         let k = self.len;
-        assert!(k < BATCH_CAPACITY, "PairBatch::push on a full batch");
+        assert!(k < BATCH_CAPACITY, "PairBatch::push_parts on a full batch");
         (self.r[0][k], self.r[1][k], self.r[2][k]) = (r.x, r.y, r.z);
         self.dist[k] = dist;
         (self.v[0][k], self.v[1][k], self.v[2][k]) = (v.x, v.y, v.z);
