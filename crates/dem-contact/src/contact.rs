@@ -1,6 +1,6 @@
 //! The contact law itself, written once over [`Real`] numbers: for one pair (`f64`, through
-//! [`crate::DemKernel::contact`]) or for eight at once ([`crate::lanes::F64x8`], through the
-//! batches of [`crate::batch`]), bitwise the same per pair. Branches of the law are selects of
+//! [`crate::DemKernel::contact`]) or, on x86-64 with AVX2, for four at once (`F64x4` of
+//! [`crate::lanes`], through the batches of [`crate::batch`]), bitwise the same per pair. Branches of the law are selects of
 //! both outcomes; see [`crate::DemKernel`] for the law and [`crate::ContactTiming`] for the
 //! normal motion within a step.
 
@@ -20,8 +20,8 @@ pub(crate) struct PairCoefficients {
     pub(crate) normal_stiffness: f64,
     pub(crate) tangential_stiffness: f64,
     pub(crate) friction: f64,
-    /// 2ζ (restitution), C_n (fixed) or γ_n (mass-proportional), after `by_restitution` and
-    /// `by_rate`.
+    /// 2ζ (by restitution: C_n = 2ζ √(m_eff k_n)), γ_n (`by_rate`: C_n = γ_n m_eff) or C_n
+    /// itself (neither).
     pub(crate) damping: f64,
     pub(crate) by_restitution: bool,
     pub(crate) by_rate: bool,
