@@ -21,16 +21,14 @@ pub(crate) fn evaluate(
         // SAFETY: the CPU has AVX2.
         return unsafe { avx2::evaluate(kernel, batch, histories, results) };
     }
-    for (k, history) in histories.iter_mut().enumerate().take(batch.len()) {
-        results.set(k, &dpd_core::evaluate_oriented(kernel, &batch.pair(k), history));
-    }
+    dpd_core::evaluate_one_by_one(kernel, batch, histories, results);
 }
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use dpd_core::{BatchResults, PairBatch, Vec3, BATCH_CAPACITY};
 
-    use crate::contact::{resolve, Coefficients, ContactInput, Memory, PairCoefficients};
+    use crate::contact::{resolve, Coefficients, ContactInput, Memory};
     use crate::lanes::{F64x4, Real, LANES, V3};
     use crate::{ContactHistory, DemKernel};
 
@@ -138,9 +136,9 @@ mod avx2 {
         if (1..used).all(|l| si[start + l] == si[start] && sj[start + l] == sj[start]) {
             return splat(first);
         }
-        let laws: [PairCoefficients; LANES] = std::array::from_fn(law);
-        let value = |f: &dyn Fn(&PairCoefficients) -> f64| F64x4::load(&laws.map(|c| f(&c)), 0);
-        let flag = |f: &dyn Fn(&PairCoefficients) -> bool| {
+        let laws: [Coefficients<f64>; LANES] = std::array::from_fn(law);
+        let value = |f: &dyn Fn(&Coefficients<f64>) -> f64| F64x4::load(&laws.map(|c| f(&c)), 0);
+        let flag = |f: &dyn Fn(&Coefficients<f64>) -> bool| {
             F64x4::from_bits(laws.iter().enumerate().fold(0, |bits, (l, c)| bits | u32::from(f(c)) << l))
         };
         Coefficients {
@@ -153,14 +151,14 @@ mod avx2 {
             damping: value(&|c| c.damping),
             by_restitution: flag(&|c| c.by_restitution),
             by_rate: flag(&|c| c.by_rate),
-            explicit_tangential_damping: flag(&|c| c.tangential_damping.is_some()),
-            tangential_damping: value(&|c| c.tangential_damping.unwrap_or(0.0)),
+            explicit_tangential_damping: flag(&|c| c.explicit_tangential_damping),
+            tangential_damping: value(&|c| c.tangential_damping),
         }
     }
 
     /// One law in every lane.
     #[inline(always)]
-    fn splat(c: PairCoefficients) -> Coefficients<F64x4> {
+    fn splat(c: Coefficients<f64>) -> Coefficients<F64x4> {
         Coefficients {
             exists: F64x4::mask(c.exists),
             immobile_i: F64x4::mask(c.immobile_i),
@@ -171,8 +169,8 @@ mod avx2 {
             damping: F64x4::splat(c.damping),
             by_restitution: F64x4::mask(c.by_restitution),
             by_rate: F64x4::mask(c.by_rate),
-            explicit_tangential_damping: F64x4::mask(c.tangential_damping.is_some()),
-            tangential_damping: F64x4::splat(c.tangential_damping.unwrap_or(0.0)),
+            explicit_tangential_damping: F64x4::mask(c.explicit_tangential_damping),
+            tangential_damping: F64x4::splat(c.tangential_damping),
         }
     }
 }

@@ -8,30 +8,32 @@ use crate::kernel::ContactHistory;
 use crate::lanes::{Real, V3};
 use crate::law::{ContactLaw, NormalDamping};
 
-/// One species pair's law, flattened for the contact: what [`ContactLaw`] and the two species'
-/// roles decide.
+/// One species pair's law, flattened for the contact (what [`ContactLaw`] and the two species'
+/// roles decide), over lanes; `Coefficients<f64>` is one species pair's entry of the kernel's
+/// table, and its default is "no law".
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct PairCoefficients {
+pub(crate) struct Coefficients<R: Real> {
     /// Whether the species pair has a law.
-    pub(crate) exists: bool,
+    pub(crate) exists: R::Mask,
     /// Whether contacts see species i (j) as immovable: a wall or fixed grains.
-    pub(crate) immobile_i: bool,
-    pub(crate) immobile_j: bool,
-    pub(crate) normal_stiffness: f64,
-    pub(crate) tangential_stiffness: f64,
-    pub(crate) friction: f64,
-    /// 2ζ (by restitution: C_n = 2ζ √(m_eff k_n)), γ_n (`by_rate`: C_n = γ_n m_eff) or C_n
+    pub(crate) immobile_i: R::Mask,
+    pub(crate) immobile_j: R::Mask,
+    pub(crate) normal_stiffness: R,
+    pub(crate) tangential_stiffness: R,
+    pub(crate) friction: R,
+    /// 2ζ (`by_restitution`: C_n = 2ζ √(m_eff k_n)), γ_n (`by_rate`: C_n = γ_n m_eff) or C_n
     /// itself (neither).
-    pub(crate) damping: f64,
-    pub(crate) by_restitution: bool,
-    pub(crate) by_rate: bool,
-    /// C_t when set explicitly.
-    pub(crate) tangential_damping: Option<f64>,
+    pub(crate) damping: R,
+    pub(crate) by_restitution: R::Mask,
+    pub(crate) by_rate: R::Mask,
+    /// Whether C_t is set explicitly (else C_n / 2), and its value.
+    pub(crate) explicit_tangential_damping: R::Mask,
+    pub(crate) tangential_damping: R,
 }
 
-impl PairCoefficients {
+impl Coefficients<f64> {
     /// The coefficients of `law` between species seen as immovable or not.
-    pub(crate) fn new(law: Option<&ContactLaw>, immobile_i: bool, immobile_j: bool) -> Self {
+    pub(crate) fn of(law: Option<&ContactLaw>, immobile_i: bool, immobile_j: bool) -> Self {
         let Some(law) = law else { return Self::default() };
         let (damping, by_restitution, by_rate) = match law.normal_damping {
             // C_n = (2ζ) √(m_eff k_n), as ContactLaw::normal_damping_for computes it.
@@ -49,25 +51,10 @@ impl PairCoefficients {
             damping,
             by_restitution,
             by_rate,
-            tangential_damping: law.tangential_damping,
+            explicit_tangential_damping: law.tangential_damping.is_some(),
+            tangential_damping: law.tangential_damping.unwrap_or(0.0),
         }
     }
-}
-
-/// [`PairCoefficients`] over lanes.
-#[derive(Clone, Copy, Default)]
-pub(crate) struct Coefficients<R: Real> {
-    pub(crate) exists: R::Mask,
-    pub(crate) immobile_i: R::Mask,
-    pub(crate) immobile_j: R::Mask,
-    pub(crate) normal_stiffness: R,
-    pub(crate) tangential_stiffness: R,
-    pub(crate) friction: R,
-    pub(crate) damping: R,
-    pub(crate) by_restitution: R::Mask,
-    pub(crate) by_rate: R::Mask,
-    pub(crate) explicit_tangential_damping: R::Mask,
-    pub(crate) tangential_damping: R,
 }
 
 /// What a contact keeps between steps ([`crate::ContactHistory`]) over lanes.
@@ -267,25 +254,6 @@ impl<R: Real> NormalDynamics<R> {
         let pick =
             |explicit: R, exact: R, iterated: R| R::select(explicit_only, explicit, R::select(whole, exact, iterated));
         (pick(explicit_mean, overlap, mean), pick(explicit_fraction, one, fraction), pick(explicit, whole_rate, rate))
-    }
-}
-
-impl From<PairCoefficients> for Coefficients<f64> {
-    #[inline(always)]
-    fn from(c: PairCoefficients) -> Self {
-        Self {
-            exists: c.exists,
-            immobile_i: c.immobile_i,
-            immobile_j: c.immobile_j,
-            normal_stiffness: c.normal_stiffness,
-            tangential_stiffness: c.tangential_stiffness,
-            friction: c.friction,
-            damping: c.damping,
-            by_restitution: c.by_restitution,
-            by_rate: c.by_rate,
-            explicit_tangential_damping: c.tangential_damping.is_some(),
-            tangential_damping: c.tangential_damping.unwrap_or(0.0),
-        }
     }
 }
 

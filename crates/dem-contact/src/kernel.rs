@@ -7,7 +7,7 @@ use dpd_core::{
     TimeStepLimit, Vec3,
 };
 
-use crate::contact::{resolve, Coefficients, ContactInput, Memory, PairCoefficients, StepRule};
+use crate::contact::{resolve, Coefficients, ContactInput, Memory, StepRule};
 use crate::law::ContactLaw;
 use crate::spring_dashpot::{collision_time, effective_mass, sphere_mass};
 
@@ -130,7 +130,7 @@ pub struct DemKernel {
     laws: Vec<Option<ContactLaw>>,
     /// Per (species of i, species of j), row-major: the laws flattened for the contact, kept in
     /// step with `roles` and `laws` by every builder.
-    coefficients: Vec<PairCoefficients>,
+    coefficients: Vec<Coefficients<f64>>,
     end: ContactEnd,
     timing: ContactTiming,
     lookahead: f64,
@@ -156,7 +156,7 @@ impl DemKernel {
             species_count,
             roles: vec![Role::None; n],
             laws: vec![None; n * n],
-            coefficients: vec![PairCoefficients::default(); n * n],
+            coefficients: vec![Coefficients::default(); n * n],
             end: ContactEnd::default(),
             timing: ContactTiming::default(),
             lookahead: 0.05,
@@ -245,7 +245,7 @@ impl DemKernel {
         self.coefficients = (0..n * n)
             .map(|k| {
                 let (a, b) = (k / n, k % n);
-                PairCoefficients::new(self.laws[k].as_ref(), self.roles[a].immobile(), self.roles[b].immobile())
+                Coefficients::of(self.laws[k].as_ref(), self.roles[a].immobile(), self.roles[b].immobile())
             })
             .collect();
         self
@@ -395,7 +395,7 @@ impl DemKernel {
             spin_i: pair.i.angular_velocity.into(),
             spin_j: pair.j.angular_velocity.into(),
             memory: Memory::from(&*history),
-            coefficients: Coefficients::from(self.coefficients_of(pair.i.species, pair.j.species)),
+            coefficients: self.coefficients_of(pair.i.species, pair.j.species),
         };
         let out = resolve(&input, &self.rule(dt, lead));
         *history = out.memory.into();
@@ -413,12 +413,12 @@ impl DemKernel {
 
     /// The flattened law between species `a` and `b` (none for species beyond the table).
     #[inline(always)]
-    pub(crate) fn coefficients_of(&self, a: Species, b: Species) -> PairCoefficients {
+    pub(crate) fn coefficients_of(&self, a: Species, b: Species) -> Coefficients<f64> {
         let n = self.species_count as usize;
         if a.index() < n && b.index() < n {
             self.coefficients[a.index() * n + b.index()]
         } else {
-            PairCoefficients::default()
+            Coefficients::default()
         }
     }
 

@@ -49,6 +49,6 @@ pub use error::{CoreError, Result};
 pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext, TimeStepLimit};
 pub use history::HistoryEntry;
 pub use neighbor::{BruteForce, ChannelId, ChannelSpec, Groups, Neighbor, PairList, SpeciesSet, VerletList};
-pub use pair::{evaluate_oriented, Pair, PairField, PairKernel, PairResult, RadiusCutoff, Site};
+pub use pair::{evaluate_one_by_one, evaluate_oriented, Pair, PairField, PairKernel, PairResult, RadiusCutoff, Site};
 pub use particles::{ForceSplit, ParticleInit, ParticleView, Particles, RotationArrays, Species};
 pub use wall::{Plane, PlaneWalls};

@@ -225,9 +225,7 @@ pub trait PairKernel: Send + Sync + 'static {
     where
         Self: Sized,
     {
-        for (k, history) in histories.iter_mut().enumerate().take(batch.len()) {
-            results.set(k, &evaluate_oriented(self, &batch.pair(k), history));
-        }
+        evaluate_one_by_one(self, batch, histories, results);
     }
 }
 
@@ -250,6 +248,19 @@ pub fn evaluate_oriented<K: PairKernel>(kernel: &K, pair: &Pair, history: &mut K
         *history = kernel.mirror_history(history);
     }
     result
+}
+
+/// [`PairKernel::evaluate_batch`]'s default: each pair k of `batch` with `histories[k]` through
+/// [`evaluate_oriented`] into result k (for a kernel's own override to fall back on).
+pub fn evaluate_one_by_one<K: PairKernel>(
+    kernel: &K,
+    batch: &PairBatch,
+    histories: &mut [K::History],
+    results: &mut BatchResults,
+) {
+    for (k, history) in histories.iter_mut().enumerate().take(batch.len()) {
+        results.set(k, &evaluate_oriented(kernel, &batch.pair(k), history));
+    }
 }
 
 /// Runs a [`PairKernel`] over one neighbour channel: each pair once, force on i and the opposite
