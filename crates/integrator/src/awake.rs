@@ -49,14 +49,17 @@ fn wait_for_work(done: &AtomicBool) {
 /// Calls `step` `times` times (stopping at its first error) on a worker of the current rayon
 /// pool (the global one outside a pool) while the pool's other workers wait for work by polling
 /// instead of sleeping; a worker that left the wait is called back before the next call. With
-/// one thread it just calls `step`.
+/// one thread the calls still run on the pool's worker: a parallel loop started from outside the
+/// pool would hand its work to that worker and sleep until it is done, two thread wake-ups a
+/// loop (7 % of a one-thread sedimentation run, measured).
 pub(crate) fn repeat_with_workers_awake<E: Send>(
     times: u64,
     mut step: impl FnMut() -> Result<(), E> + Send,
 ) -> Result<(), E> {
     let threads = rayon::current_num_threads();
     if threads < 2 {
-        return (0..times).try_for_each(|_| step());
+        // Runs in place when already on a worker.
+        return rayon::scope(|_| (0..times).try_for_each(|_| step()));
     }
     let (done, waiting) = (AtomicBool::new(false), AtomicUsize::new(0));
     rayon::scope(|scope| {
