@@ -13,6 +13,7 @@ use dpd_core::error::require_positive;
 use dpd_core::{Domain, PairField, ParticleInit, Particles, Species, Vec3};
 use integrator::observables::BlockAverage;
 use integrator::Simulation;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
@@ -104,7 +105,17 @@ pub fn measure(
     correction: Option<&MeanForceTable>,
 ) -> Result<Vec<MeanForcePoint>> {
     require_positive("calibration sample time", setup.sample_time)?;
-    gaps.iter().enumerate().map(|(k, &gap)| measure_one(setup, gap, correction, setup.seed + k as u64)).collect()
+    // Each gap is its own run with its own seed, so measuring them in parallel gives the same
+    // points on any thread count.
+    gaps.par_iter().enumerate().map(|(k, &gap)| measure_one(setup, gap, correction, setup.seed + k as u64)).collect()
+}
+
+/// Advances `sim` by `steps` steps one at a time. The runs of [`measure`] go side by side on the
+/// pool's workers: [`Simulation::run`] would have each keep the other workers polling for its
+/// own loops, in the way of their runs.
+fn advance(sim: &mut Simulation, steps: u64) -> Result<()> {
+    (0..steps).try_for_each(|_| sim.advance())?;
+    Ok(())
 }
 
 fn measure_one(
@@ -148,14 +159,14 @@ fn measure_one(
     }
     let mut sim = builder.build()?;
     let dt = sim.scheme().dt();
-    sim.run((setup.equilibrate_time / dt).ceil() as u64)?;
+    advance(&mut sim, (setup.equilibrate_time / dt).ceil() as u64)?;
     let steps = ((setup.sample_time / dt).ceil() as u64).max(BLOCKS as u64);
     let per_block = steps / BLOCKS as u64;
     let mut blocks = BlockAverage::new();
     for _ in 0..BLOCKS {
         let mut sum = 0.0;
         for _ in 0..per_block {
-            sim.run(1)?;
+            advance(&mut sim, 1)?;
             let p = sim.particles();
             let (i, j) = (p.index_of(0).unwrap_or(0), p.index_of(1).unwrap_or(1));
             sum += 0.5 * (p.forces()[j].x - p.forces()[i].x);
