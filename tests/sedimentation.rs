@@ -147,7 +147,14 @@ fn settling_column(dir: &std::path::Path, name: &str) -> Vec<f64> {
 fn a_small_column_segregates_and_balances() {
     let dir = out_dir("segregates");
     let scenario = small();
-    let summary = run(&scenario, &RunOptions { out_dir: Some(dir.clone()), resume: false }, &mut Quiet).unwrap();
+    let mut progress = SettleProgress::default();
+    let summary = run(&scenario, &RunOptions { out_dir: Some(dir.clone()), resume: false }, &mut progress).unwrap();
+    // Stopped by its time limit, settling ran exactly the steps its progress announced, and no
+    // fewer than the limit asks for.
+    let settle = &summary.settle;
+    assert_eq!(settle.stop, dpdem::sedimentation::workflow::StopReason::TimeLimit);
+    assert!(progress.0.iter().all(|&(_, max)| max == settle.steps), "announced {:?}, ran {}", progress.0, settle.steps);
+    assert!(settle.time_s >= scenario.stop.max_time && settle.time_s < scenario.stop.max_time * 1.1, "{settle:?}");
     let (time, al, hdpe) = (
         settling_column(&dir, "time"),
         settling_column(&dir, "Al_centroid_z"),
@@ -193,6 +200,18 @@ fn a_small_column_segregates_and_balances() {
     }
     assert!(std::fs::read_to_string(dir.join("gradation.svg")).unwrap().contains("<svg"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The settling stage's progress reports: (step, steps at most).
+#[derive(Default)]
+struct SettleProgress(Vec<(u64, u64)>);
+
+impl Observer for SettleProgress {
+    fn progress(&mut self, p: &Progress) {
+        if p.stage == "settle" {
+            self.0.push((p.step, p.steps_max));
+        }
+    }
 }
 
 /// Stops the run by unwinding out of it once settling has passed `after` steps.

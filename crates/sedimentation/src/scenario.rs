@@ -323,7 +323,8 @@ pub struct StopCriteria {
     pub settled_speed_fraction: f64,
     /// ... the window, in DPD time.
     pub settled_window: f64,
-    /// ... or at this physical time in s at the latest.
+    /// ... or at this physical time in s: settling ends at the first record (every
+    /// `output.record_every` steps) at or past it.
     pub max_time: f64,
     /// Drying ends when the kinetic energy of the grains' vertical motion (Σ ½ m v_z²) falls
     /// below this fraction of its peak (grains rolling on the floor or spinning in place keep

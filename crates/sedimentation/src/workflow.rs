@@ -403,7 +403,11 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
         ckpt.records.push(record(&sim, names.len(), plan.units.time, floor));
     }
     let first_step = ckpt.records[0].step;
-    let max_steps = (scenario.stop.max_time / plan.units.time / dt).ceil() as u64;
+    // The stop criteria are judged at the records, on multiples of `record_every`: the time
+    // limit ends the run at the first record at or past it.
+    let record_every = scenario.output.record_every;
+    let limit_steps = (scenario.stop.max_time / plan.units.time / dt).ceil() as u64;
+    let max_steps = (first_step + limit_steps).div_ceil(record_every) * record_every - first_step;
     observer.message(&format!(
         "time step {dt:.4e} (smallest of the fluid's {} and: {}); settling runs at most {max_steps} steps{}",
         scenario.time_step.fluid,
