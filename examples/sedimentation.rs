@@ -14,8 +14,9 @@
 //! read (`scripts/check_dump.py`), checkpoint.bin, gradation.csv, gradation.svg, summary.json.
 //! With `--json`, stdout gets exactly one JSON object (the summary); progress goes to stderr.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use clap::Parser;
 use dpdem::sedimentation::{presets, run, Observer, Progress, RunOptions, Scenario};
@@ -48,9 +49,65 @@ struct Args {
     json: bool,
 }
 
-/// Progress bars on stderr and messages above them.
+/// Progress bars on stderr and messages above them; where stderr is not a terminal (a log
+/// file), a plain line at each tenth of a stage, and at least every minute, instead.
 struct Terminal {
     bar: Option<(&'static str, ProgressBar)>,
+    lines: Option<ProgressLines>,
+}
+
+/// The plain progress lines of one stage.
+struct ProgressLines {
+    stage: &'static str,
+    started: Instant,
+    /// The step the stage was at when this process first saw it (not 0 after a resume).
+    first_step: u64,
+    /// Tenths of the stage done at the last line.
+    tenths: u64,
+    last_line: Instant,
+}
+
+/// The longest wait between two plain progress lines.
+const LINE_INTERVAL: Duration = Duration::from_secs(60);
+
+impl Terminal {
+    fn new() -> Self {
+        Self { bar: None, lines: None }
+    }
+
+    /// A line when `p` has passed another tenth of its stage's steps, or a minute has passed.
+    fn log_line(&mut self, p: &Progress) {
+        let tenths = (10 * p.step).checked_div(p.steps_max).unwrap_or(0);
+        if !matches!(&self.lines, Some(l) if l.stage == p.stage) {
+            let now = Instant::now();
+            self.lines =
+                Some(ProgressLines { stage: p.stage, started: now, first_step: p.step, tenths, last_line: now });
+        }
+        let Some(lines) = &mut self.lines else { return };
+        if tenths <= lines.tenths && lines.last_line.elapsed() < LINE_INTERVAL {
+            return;
+        }
+        (lines.tenths, lines.last_line) = (tenths, Instant::now());
+        let elapsed = lines.started.elapsed().as_secs_f64();
+        let detail = match p.stage {
+            "calibrate" => "species pairs measured".to_string(),
+            "relax" => format!("t = {:.3e} s", p.physical_time),
+            _ => format!("t = {:.3e} s, settled {:.0} %", p.physical_time, 100.0 * p.settled_fraction),
+        };
+        let left = match p.step - lines.first_step {
+            0 => String::new(),
+            done => {
+                format!(", at most {:.0} s left", elapsed * p.steps_max.saturating_sub(p.step) as f64 / done as f64)
+            }
+        };
+        eprintln!(
+            "{}: {}/{} ({} %), {detail}, {elapsed:.0} s elapsed{left}",
+            p.stage,
+            p.step,
+            p.steps_max,
+            (100 * p.step).checked_div(p.steps_max).unwrap_or(100)
+        );
+    }
 }
 
 impl Observer for Terminal {
@@ -62,6 +119,10 @@ impl Observer for Terminal {
     }
 
     fn progress(&mut self, p: &Progress) {
+        if !std::io::stderr().is_terminal() {
+            self.log_line(p);
+            return;
+        }
         if !matches!(&self.bar, Some((stage, _)) if *stage == p.stage) {
             if let Some((_, bar)) = self.bar.take() {
                 bar.finish_and_clear();
@@ -115,7 +176,7 @@ fn try_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         print!("{}", scenario.to_toml()?);
         return Ok(());
     }
-    let mut terminal = Terminal { bar: None };
+    let mut terminal = Terminal::new();
     eprintln!("scenario {} -> {}", scenario.name, out.display());
     let summary = run(&scenario, &RunOptions { out_dir: Some(out.clone()), resume }, &mut terminal)?;
     if let Some((_, bar)) = terminal.bar.take() {
