@@ -94,7 +94,7 @@ impl Terminal {
             "relax" => format!("t = {:.3e} s", p.physical_time),
             _ => format!("t = {:.3e} s, settled {:.0} %", p.physical_time, 100.0 * p.settled_fraction),
         };
-        let left = match p.step - lines.first_step {
+        let left = match p.step.saturating_sub(lines.first_step) {
             0 => String::new(),
             done => {
                 format!(", at most {:.0} s left", elapsed * p.steps_max.saturating_sub(p.step) as f64 / done as f64)
