@@ -75,17 +75,21 @@ fn dem() -> DemKernel {
 
 #[test]
 fn time_step_is_the_smallest_limit() {
-    let (p, domain) = grains_and_fluid(16.0);
+    // 20 wide: the DEM list reaches twice the largest grain radius (4.5) plus the skin.
+    let (p, domain) = grains_and_fluid(20.0);
     let walls = PlaneWalls::new(dem(), Species(2), vec![Plane::floor(0.0).unwrap()]).unwrap();
     let sim = Simulation::builder(p, domain)
         .time_step_at_most(0.04)
         .seed(1)
         .force(coupling(4000.0).field().unwrap())
+        .force(PairField::new(dem()).unwrap())
         .force(walls)
         .build()
         .unwrap();
+    // The DEM pair field and its walls share one kernel, so its limit is listed once.
     let limits = sim.time_step_limits();
     assert_eq!(limits.len(), 2, "{limits:?}");
+    assert_eq!(limits.iter().filter(|l| l.reason.contains("DEM contacts")).count(), 1, "{limits:?}");
     let solid_fluid = limits.iter().find(|l| l.reason.contains("solid-fluid")).unwrap();
     // 0.1 √(m r_cut / a_SL) with r_cut(2) = 2.867: 2.68e-3.
     assert!((solid_fluid.dt - 0.1 * (2.867f64 / 4000.0).sqrt()).abs() < 1e-12);

@@ -117,6 +117,14 @@ impl SimulationBuilder {
         particles.shrink_to_fit();
         let mut limits = Vec::new();
         self.forces.time_step_limits(&particles, &mut limits)?;
+        // Fields sharing a kernel (a DEM pair field and its walls) report its limit once each.
+        let mut distinct: Vec<TimeStepLimit> = Vec::with_capacity(limits.len());
+        for limit in limits {
+            if !distinct.contains(&limit) {
+                distinct.push(limit);
+            }
+        }
+        let limits = distinct;
         let dt = if self.dt_is_cap { limits.iter().map(|l| l.dt).fold(requested, f64::min) } else { requested };
         let scheme = VelocityVerlet::new(dt, self.lambda)?;
         self.forces
@@ -457,8 +465,8 @@ impl Simulation {
         self.neighbor.as_ref()
     }
 
-    /// The time-step limits the force fields reported at build (the step in use is
-    /// [`Simulation::scheme`]`().dt()`).
+    /// The distinct time-step limits the force fields reported at build, in the fields' order
+    /// (the step in use is [`Simulation::scheme`]`().dt()`).
     pub fn time_step_limits(&self) -> &[TimeStepLimit] {
         &self.limits
     }
