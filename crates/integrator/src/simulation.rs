@@ -117,7 +117,8 @@ impl SimulationBuilder {
         particles.shrink_to_fit();
         let mut limits = Vec::new();
         self.forces.time_step_limits(&particles, &mut limits)?;
-        // Fields sharing a kernel (a DEM pair field and its walls) report its limit once each.
+        // Fields sharing a kernel (a DEM pair field and its walls) each report the kernel's limit:
+        // keep it once.
         let mut distinct: Vec<TimeStepLimit> = Vec::with_capacity(limits.len());
         for limit in limits {
             if !distinct.contains(&limit) {

@@ -411,7 +411,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
     observer.message(&format!(
         "time step {dt:.4e} (smallest of the fluid's {} and: {}); settling runs at most {max_steps} steps{}",
         scenario.time_step.fluid,
-        distinct_limits(&sim).join(", "),
+        limit_lines(&sim).join(", "),
         if relax_seconds_per_step.is_finite() {
             format!(
                 ", estimated wall time at most {:.1} min ({:.2} ms per step)",
@@ -535,17 +535,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
     Ok(summary)
 }
 
-/// The time-step limits of `sim`, each stated once (the contact field and the walls share
-/// one DEM kernel and report the same limit).
-fn distinct_limits(sim: &Simulation) -> Vec<String> {
-    let mut lines: Vec<String> = Vec::new();
-    for l in sim.time_step_limits() {
-        let line = format!("{} {:.4e}", l.reason, l.dt);
-        if !lines.contains(&line) {
-            lines.push(line);
-        }
-    }
-    lines
+/// The time-step limits of `sim`, one "reason Δt" each.
+fn limit_lines(sim: &Simulation) -> Vec<String> {
+    sim.time_step_limits().iter().map(|l| format!("{} {:.4e}", l.reason, l.dt)).collect()
 }
 
 fn mean_and_sd(values: &[f64]) -> (f64, f64) {
