@@ -2,12 +2,12 @@
 //! evaluated once, the reactions scattered straight into the partners' accumulators (the list's
 //! schedule keeps the blocks that run at the same time disjoint).
 //!
-//! The scan over a row keeps only the geometry test in the loop. What an interacting pair needs
-//! beyond it (both sites, the history, the kernel, the scatter) sits in [`Sweep::interact`],
-//! which is inlined for kernels without history (DPD: at skin 0 every listed pair interacts). For
-//! kernels with history (DEM: most listed pairs of a granular bed do not touch) the scan only
-//! collects a row's interacting pairs, which are then evaluated out of line, so the scan's loop
-//! makes no call and runs with its values in registers.
+//! For kernels without history (DPD: at skin 0 every listed pair interacts) the scan runs row by
+//! row and evaluates each interacting pair inline ([`Sweep::interact`]), the row's reaction
+//! summed in registers. For kernels with history (DEM: most listed pairs of a granular bed do not
+//! touch, and a grain lists three or four partners) the scan runs over the block's slots, not its
+//! rows, and only collects the pairs within reach, without a branch; they are evaluated out of
+//! line in batches, so the scan's loop makes no call and runs with its values in registers.
 
 use crate::batch::{BatchResults, PairBatch, BATCH_CAPACITY};
 use crate::history::NONE;
@@ -128,16 +128,25 @@ impl RowOrigin {
 }
 
 /// A listed partner j within the cutoff: its index, its list slot, the minimum-image
-/// separation r = x_i − x_j with |r|², and (kernels with history) the position of its row in
-/// [`Pending::origins`].
+/// separation r = x_i − x_j with |r|², and the row's particle i.
 #[derive(Clone, Copy)]
 struct Candidate {
     j: usize,
     slot: usize,
     r: Vec3,
     r2: f64,
-    origin: usize,
+    i: usize,
 }
+
+/// No row: the value of [`Pending::carried`]'s particle when nothing is carried.
+const NO_ROW: usize = usize::MAX;
+
+/// Slots whose rows the scan of a kernel with history resolves at a time (the row of each slot
+/// is noted in a scratch array on the stack, so the scan runs over slots, not rows).
+const FLAT_SLOTS: usize = 256;
+
+/// Entries the row scratch writes at once: a row of at most this many partners costs one store.
+const ROW_FILL: usize = 8;
 
 /// The interacting candidates not yet evaluated (kernels with history), over consecutive rows:
 /// the scan collects them and evaluates them when full or at the end of the block, so its own
@@ -145,53 +154,27 @@ struct Candidate {
 /// several rows (a granular bed has about one contact a row). The order of evaluation stays the
 /// order of the rows and slots, and a row's reaction is added to its particle before any later
 /// row's pair is evaluated, so every accumulator receives its terms in the same order as when
-/// each pair is evaluated during the scan.
+/// each pair is evaluated during a scan row by row.
 struct Pending<H> {
     items: [Candidate; BATCH_CAPACITY],
     len: usize,
-    /// The rows (particle i) of the pending candidates, in order (the first may be a row carried
-    /// over with none of its pairs pending: one more than the candidates).
-    origins: [usize; BATCH_CAPACITY + 1],
-    rows: usize,
-    /// Whether the scan of the last row in `origins` goes on (its sums then carry over).
-    last_open: bool,
-    /// The reaction and torque on the first row's particle from its pairs evaluated before.
-    carried: (Vec3, Vec3),
+    /// The last evaluated row's particle (or [`NO_ROW`]) with the reaction and torque on it from
+    /// its pairs evaluated so far: added to the particle when a later row's pair comes, or at
+    /// the end of the block.
+    carried: (usize, Vec3, Vec3),
     /// The candidates' pairs, histories and results when evaluated.
     batch: PairBatch,
     states: [H; BATCH_CAPACITY],
     results: BatchResults,
 }
 
-impl<H> Pending<H> {
-    /// Appends `candidate` of row `i`, registering the row first if it is new.
-    #[inline(always)]
-    fn push(&mut self, mut candidate: Candidate, i: usize) {
-        if self.rows == 0 || self.origins[self.rows - 1] != i {
-            self.origins[self.rows] = i;
-            self.rows += 1;
-            self.last_open = true;
-        }
-        candidate.origin = self.rows - 1;
-        self.items[self.len] = candidate;
-        self.len += 1;
-    }
-
-    fn is_full(&self) -> bool {
-        self.len == BATCH_CAPACITY
-    }
-}
-
 impl<H: Copy + Default> Default for Pending<H> {
     fn default() -> Self {
-        let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0, origin: 0 };
+        let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0, i: 0 };
         Self {
             items: [none; BATCH_CAPACITY],
             len: 0,
-            origins: [0; BATCH_CAPACITY + 1],
-            rows: 0,
-            last_open: false,
-            carried: (Vec3::ZERO, Vec3::ZERO),
+            carried: (NO_ROW, Vec3::ZERO, Vec3::ZERO),
             batch: PairBatch::new(),
             states: [H::default(); BATCH_CAPACITY],
             results: BatchResults::default(),
@@ -262,43 +245,32 @@ impl<K: PairKernel> Sweep<'_, K> {
         kernel: &K,
         block: usize,
     ) -> [f64; 2] {
+        if Self::STATEFUL {
+            // SAFETY: forwarded from the caller.
+            return unsafe { self.block_flat::<UNIFORM, RADIUS_RULE>(kernel, block) };
+        }
         const BLOCK: usize = PairList::BLOCK;
         // Every slice cut to n: one bound check of j covers all of them.
         let view = self.particles.cut_to_len();
         let p = &view;
         let n = p.len();
-        let committed = self.committed_values.get(block).map_or(&[][..], Vec::as_slice);
         let (partners, positions, species, radii) = (self.list.partners(), p.positions, p.species, p.radii);
         // Local copies: the writes through raw pointers below could alias anything, so values
         // read through references would be loaded again at every pair.
         let domain = self.domain.clone();
-        let current_index = self.current_index;
         let uniform = self.uniform_cutoff_squared.unwrap_or(0.0);
         let rule = self.radius_rule.unwrap_or(RadiusCutoff { slope: 0.0, offset: 0.0 });
         let ns = self.species_count;
         let mut sums = Sums::default();
-        let mut pending = Pending::<K::History>::default();
-        let rows = block * BLOCK..((block + 1) * BLOCK).min(n);
-        if Self::STATEFUL && !rows.is_empty() {
-            // No slot holds a state until its pair is evaluated (which sets the slot's own), so
-            // the scan writes nothing for the pairs out of reach.
-            let slots = self.list.row(rows.start).start..self.list.row(rows.end - 1).end;
-            // SAFETY: the slots are those of this block's rows.
-            unsafe { current_index.fill(slots, NONE) };
-        }
-        for i in rows {
+        for i in block * BLOCK..((block + 1) * BLOCK).min(n) {
             let row = self.list.row(i);
             if row.is_empty() {
                 continue;
             }
-            // Kernels with history register a row's particle with its first pending pair instead.
-            let origin = (!Self::STATEFUL).then(|| RowOrigin::of(p, i, !K::CENTRAL));
+            let origin = RowOrigin::of(p, i, !K::CENTRAL);
             let row_cut = &self.cutoff_squared[species[i].index() * ns..][..ns];
             let (xi, ri) = (positions[i], radii[i]);
-            if !Self::STATEFUL {
-                // (Kernels with history start each row's sums where its first pair is evaluated.)
-                (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
-            }
+            (sums.force, sums.torque) = (Vec3::ZERO, Vec3::ZERO);
             // A direct row's separations are their own minimum images (see PairList::is_direct).
             let direct = self.list.is_direct(i);
             // The row's partners as one slice: one bound check a row, not one a pair.
@@ -322,38 +294,112 @@ impl<K: PairKernel> Sweep<'_, K> {
                     }
                 }
                 if r2 < c2 {
-                    let candidate = Candidate { j, slot, r, r2, origin: 0 };
-                    if let Some(origin) = &origin {
-                        // SAFETY: forwarded from the caller.
-                        unsafe { self.interact(kernel, p, origin, candidate, &mut sums) };
-                    } else {
-                        // What the batch's evaluation reads and writes of j, asked for now: it
-                        // arrives while the scan goes on.
-                        prefetch(p.velocities.as_ptr().wrapping_add(j));
-                        prefetch(p.angular_velocities.as_ptr().wrapping_add(j));
-                        prefetch(self.forces.address(j));
-                        prefetch(self.torques.address(j));
-                        pending.push(candidate, i);
-                        if pending.is_full() {
-                            // SAFETY: forwarded from the caller.
-                            unsafe { self.interact_pending(kernel, p, committed, &mut pending, &mut sums) };
-                        }
-                    }
+                    // SAFETY: forwarded from the caller.
+                    unsafe { self.interact(kernel, p, &origin, Candidate { j, slot, r, r2, i }, &mut sums) };
                 }
             }
-            if Self::STATEFUL {
-                // Row i is complete: its reaction is added when its pairs are evaluated. A row
-                // without pairs adds nothing (adding +0 changes no accumulator: they start at +0
-                // and a sum of terms from +0 is never −0).
-                pending.last_open = false;
-            } else {
-                // SAFETY: row i belongs to this block.
-                unsafe { self.add_reaction(i, sums.force, sums.torque) };
-            }
+            // SAFETY: row i belongs to this block.
+            unsafe { self.add_reaction(i, sums.force, sums.torque) };
         }
-        if Self::STATEFUL && pending.rows > 0 {
+        [sums.energy, sums.virial]
+    }
+
+    /// [`Sweep::block_with`] for kernels with history: a scan over the block's slots rather than
+    /// its rows, which keeps every candidate in the pending batch without a branch. Contact
+    /// lists have short rows (a grain has three or four listed neighbours) and few contacts among
+    /// them, so a loop per row would mispredict at the end of nearly every row and at most
+    /// contact tests. The row of each slot comes from a scratch array filled for
+    /// [`FLAT_SLOTS`] slots at a time.
+    ///
+    /// # Safety
+    /// As [`Sweep::block`].
+    unsafe fn block_flat<const UNIFORM: bool, const RADIUS_RULE: bool>(&self, kernel: &K, block: usize) -> [f64; 2] {
+        const BLOCK: usize = PairList::BLOCK;
+        let view = self.particles.cut_to_len();
+        let p = &view;
+        let rows = block * BLOCK..((block + 1) * BLOCK).min(p.len());
+        if rows.is_empty() {
+            return [0.0; 2];
+        }
+        let committed = self.committed_values.get(block).map_or(&[][..], Vec::as_slice);
+        let (partners, positions, species, radii) = (self.list.partners(), p.positions, p.species, p.radii);
+        // Local copies, as in block_with.
+        let domain = self.domain.clone();
+        let uniform = self.uniform_cutoff_squared.unwrap_or(0.0);
+        let rule = self.radius_rule.unwrap_or(RadiusCutoff { slope: 0.0, offset: 0.0 });
+        let ns = self.species_count;
+        let slots = self.list.row(rows.start).start..self.list.row(rows.end - 1).end;
+        // No slot holds a state until its pair is evaluated (which sets the slot's own), so the
+        // scan writes nothing for the pairs out of reach.
+        // SAFETY: the slots are those of this block's rows.
+        unsafe { self.current_index.fill(slots.clone(), NONE) };
+        let mut sums = Sums::default();
+        let mut pending = Pending::<K::History>::default();
+        let mut row_of = [0u32; FLAT_SLOTS + ROW_FILL];
+        // The pending candidates (kept out of `pending` between batches, in a register).
+        let mut len = 0;
+        // The row holding slot `start`, or an empty row before it.
+        let mut i = rows.start;
+        let mut start = slots.start;
+        while start < slots.end {
+            let end = (start + FLAT_SLOTS).min(slots.end);
+            let mut t = start;
+            while t < end {
+                let row_end = self.list.row(i).end;
+                let stop = row_end.min(end);
+                // ROW_FILL entries at once (the scratch has room for them past any slot; a later
+                // row overwrites those beyond this one), the rest of a longer row one by one.
+                row_of[t - start..][..ROW_FILL].fill(i as u32);
+                for u in t + ROW_FILL..stop {
+                    row_of[u - start] = i as u32;
+                }
+                if stop == row_end {
+                    i += 1;
+                }
+                t = stop;
+            }
+            let range = start..end;
+            for (slot, (&j, &row)) in range.clone().zip(partners[range].iter().zip(&row_of)) {
+                let (i, j) = (row as usize, j as usize);
+                // Every separation imaged: for a pair closer than half a period that is the
+                // separation itself, bit for bit.
+                let r = domain.minimum_image(positions[i] - positions[j]);
+                let r2 = r.length_squared();
+                let mut c2 =
+                    if UNIFORM { uniform } else { self.cutoff_squared[species[i].index() * ns + species[j].index()] };
+                if RADIUS_RULE {
+                    let d = rule.distance(radii[i], radii[j]);
+                    if d * d < c2 {
+                        c2 = d * d;
+                    }
+                }
+                // Written for every listed pair, kept only when within reach (no branch).
+                pending.items[len % BATCH_CAPACITY] = Candidate { j, slot, r, r2, i };
+                len += usize::from(r2 < c2);
+                // What the batch's evaluation reads and writes of j, asked for now (for every
+                // listed pair, for the same reason): it arrives while the scan goes on.
+                prefetch(p.velocities.as_ptr().wrapping_add(j));
+                prefetch(p.angular_velocities.as_ptr().wrapping_add(j));
+                prefetch(self.forces.address(j));
+                prefetch(self.torques.address(j));
+                if len == BATCH_CAPACITY {
+                    pending.len = len;
+                    // SAFETY: forwarded from the caller.
+                    unsafe { self.interact_pending(kernel, p, committed, &mut pending, &mut sums) };
+                    len = 0;
+                }
+            }
+            start = end;
+        }
+        if len > 0 {
+            pending.len = len;
             // SAFETY: forwarded from the caller.
             unsafe { self.interact_pending(kernel, p, committed, &mut pending, &mut sums) };
+        }
+        let (last, force, torque) = pending.carried;
+        if last != NO_ROW {
+            // SAFETY: the row belongs to this block.
+            unsafe { self.add_reaction(last, force, torque) };
         }
         [sums.energy, sums.virial]
     }
@@ -375,9 +421,8 @@ impl<K: PairKernel> Sweep<'_, K> {
 
     /// Evaluates the pending candidates in one batch ([`PairKernel::evaluate_batch`]; kernels
     /// with history), then scatters their results in order, adding each completed row's
-    /// reaction to its particle and recording each pair's new history; empties `pending` but
-    /// for a row still being scanned, whose sums carry over. `sums` collects the energy and
-    /// virial.
+    /// reaction to its particle and recording each pair's new history; empties `pending`, whose
+    /// last row's sums carry over (its scan may go on). `sums` collects the energy and virial.
     ///
     /// # Safety
     /// As [`Sweep::interact`], for every pending candidate.
@@ -393,16 +438,14 @@ impl<K: PairKernel> Sweep<'_, K> {
         let len = pending.len;
         let batch = &mut pending.batch;
         batch.clear();
-        // The first row's particle (the first candidates' unless that row was carried over
-        // with none of its pairs pending).
-        let mut row = 0;
-        let mut origin = RowOrigin::of(p, pending.origins[0], !K::CENTRAL);
+        let mut row = NO_ROW;
+        let mut origin = RowOrigin::of(p, pending.items[0].i, !K::CENTRAL);
         for (candidate, state) in pending.items[..len].iter().zip(&mut pending.states) {
-            if candidate.origin != row {
-                row = candidate.origin;
-                origin = RowOrigin::of(p, pending.origins[row], !K::CENTRAL);
+            let Candidate { i, j, r, r2, slot } = *candidate;
+            if i != row {
+                row = i;
+                origin = RowOrigin::of(p, i, !K::CENTRAL);
             }
-            let Candidate { j, r, r2, slot, .. } = *candidate;
             let site = Site::with_spin(p, j, !K::CENTRAL);
             batch.push_parts(r, r2.sqrt(), origin.velocity - p.velocities[j], &origin.site, &site);
             *state = match self.committed_index.get(slot) {
@@ -412,45 +455,33 @@ impl<K: PairKernel> Sweep<'_, K> {
         }
         let states = &mut pending.states[..len];
         kernel.evaluate_batch(&pending.batch, states, &mut pending.results);
-        // Rows without a pending pair (but a carried first one) have their reaction added as
-        // the walk passes them.
-        let (mut row, mut reaction) = (0, pending.carried);
-        let mut origin = pending.origins[0];
+        let (mut row, mut force, mut torque) = pending.carried;
         for k in 0..len {
-            let Candidate { j, slot, origin: candidate_row, .. } = pending.items[k];
-            while candidate_row != row {
-                // SAFETY: the row belongs to the caller's block.
-                unsafe { self.add_reaction(origin, reaction.0, reaction.1) };
-                (row, reaction) = (row + 1, (Vec3::ZERO, Vec3::ZERO));
-                origin = pending.origins[row];
+            let Candidate { i, j, slot, .. } = pending.items[k];
+            if i != row {
+                if row != NO_ROW {
+                    // SAFETY: the row belongs to the caller's block.
+                    unsafe { self.add_reaction(row, force, torque) };
+                }
+                (row, force, torque) = (i, Vec3::ZERO, Vec3::ZERO);
             }
-            (sums.force, sums.torque) = reaction;
+            (sums.force, sums.torque) = (force, torque);
             // SAFETY: forwarded from the caller.
             unsafe {
                 self.scatter(j, &pending.results.get(k), sums);
                 let mut index = NONE;
                 let state = pending.states[k];
                 if state != K::History::default() {
-                    let block = origin / PairList::BLOCK;
-                    self.current_values.update(block, |values| {
+                    self.current_values.update(i / PairList::BLOCK, |values| {
                         index = values.len() as u32;
                         values.push(state);
                     });
                 }
                 self.current_index.update(slot, |i| *i = index);
             }
-            reaction = (sums.force, sums.torque);
+            (force, torque) = (sums.force, sums.torque);
         }
-        // The last row: carried over if its scan goes on.
-        if pending.last_open {
-            pending.origins[0] = origin;
-            pending.carried = reaction;
-        } else {
-            // SAFETY: the row belongs to the caller's block.
-            unsafe { self.add_reaction(origin, reaction.0, reaction.1) };
-            pending.carried = (Vec3::ZERO, Vec3::ZERO);
-        }
-        pending.rows = usize::from(pending.last_open);
+        pending.carried = (row, force, torque);
         pending.len = 0;
     }
 
