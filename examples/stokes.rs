@@ -44,6 +44,10 @@ struct Args {
     /// Time step (default: the solid-fluid limit, at most 0.02).
     #[arg(long)]
     dt: Option<f64>,
+    /// Time run before sampling, for the flow to set in (DPD time units; the box's slowest
+    /// viscous mode relaxes in about L² / (4π² η / ρ)).
+    #[arg(long, default_value_t = 50.0)]
+    equilibrate: f64,
     /// Time sampled (DPD time units).
     #[arg(long, default_value_t = 500.0)]
     time: f64,
@@ -73,6 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         fluid_repulsion: args.a_fluid,
         repulsion,
         dt: args.dt,
+        equilibrate_time: args.equilibrate,
         sample_time: args.time,
         seed: args.seed,
         ..defaults
@@ -96,7 +101,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.json {
         let out = serde_json::json!({
             "radius": args.radius, "box": setup.edge, "force": args.force, "density": args.density,
-            "a_fluid": args.a_fluid, "repulsion": o.repulsion, "dt": o.dt, "time": args.time,
+            "a_fluid": args.a_fluid, "repulsion": o.repulsion, "dt": o.dt, "equilibrate": args.equilibrate,
+            "time": args.time,
             "fluid_particles": o.fluid_particles, "seed": args.seed,
             "velocity": o.velocity, "velocity_err": o.velocity_err, "velocity_stokes": o.velocity_stokes,
             "hasimoto": o.hasimoto, "ratio": o.ratio, "ratio_err": o.velocity_err / o.velocity_stokes,
