@@ -84,6 +84,18 @@ impl RadiusCutoff {
     pub fn distance(&self, a: f64, b: f64) -> f64 {
         self.slope * (a + b) + self.offset
     }
+
+    /// `cutoff_squared` shrunk to this rule's distance² for radii `a` and `b` where that is
+    /// smaller (a NaN distance leaves it as it is).
+    #[inline(always)]
+    pub(crate) fn cap_squared(&self, cutoff_squared: f64, a: f64, b: f64) -> f64 {
+        let d = self.distance(a, b);
+        if d * d < cutoff_squared {
+            d * d
+        } else {
+            cutoff_squared
+        }
+    }
 }
 
 /// What a pair kernel returns.

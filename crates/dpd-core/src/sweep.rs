@@ -288,10 +288,7 @@ impl<K: PairKernel> Sweep<'_, K> {
                 let r2 = r.length_squared();
                 let mut c2 = if UNIFORM { uniform } else { row_cut[species[j].index()] };
                 if RADIUS_RULE {
-                    let d = rule.distance(ri, radii[j]);
-                    if d * d < c2 {
-                        c2 = d * d;
-                    }
+                    c2 = rule.cap_squared(c2, ri, radii[j]);
                 }
                 if r2 < c2 {
                     // SAFETY: forwarded from the caller.
@@ -339,22 +336,22 @@ impl<K: PairKernel> Sweep<'_, K> {
         // The pending candidates (kept out of `pending` between batches, in a register).
         let mut len = 0;
         // The row holding slot `start`, or an empty row before it.
-        let mut i = rows.start;
+        let mut next_row = rows.start;
         let mut start = slots.start;
         while start < slots.end {
             let end = (start + FLAT_SLOTS).min(slots.end);
             let mut t = start;
             while t < end {
-                let row_end = self.list.row(i).end;
+                let row_end = self.list.row(next_row).end;
                 let stop = row_end.min(end);
                 // ROW_FILL entries at once (the scratch has room for them past any slot; a later
                 // row overwrites those beyond this one), the rest of a longer row one by one.
-                row_of[t - start..][..ROW_FILL].fill(i as u32);
+                row_of[t - start..][..ROW_FILL].fill(next_row as u32);
                 for u in t + ROW_FILL..stop {
-                    row_of[u - start] = i as u32;
+                    row_of[u - start] = next_row as u32;
                 }
                 if stop == row_end {
-                    i += 1;
+                    next_row += 1;
                 }
                 t = stop;
             }
@@ -368,10 +365,7 @@ impl<K: PairKernel> Sweep<'_, K> {
                 let mut c2 =
                     if UNIFORM { uniform } else { self.cutoff_squared[species[i].index() * ns + species[j].index()] };
                 if RADIUS_RULE {
-                    let d = rule.distance(radii[i], radii[j]);
-                    if d * d < c2 {
-                        c2 = d * d;
-                    }
+                    c2 = rule.cap_squared(c2, radii[i], radii[j]);
                 }
                 // Written for every listed pair, kept only when within reach (no branch).
                 pending.items[len % BATCH_CAPACITY] = Candidate { j, slot, r, r2, i };
