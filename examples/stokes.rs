@@ -41,9 +41,12 @@ struct Args {
     /// Use Eq. 21 (in r_S) for a_SL instead of Eq. 19.
     #[arg(long)]
     radius_fit: bool,
-    /// Time step (default: the solid-fluid limit, at most 0.02).
+    /// Time step (default: the solid-fluid limit times the inner steps, at most 0.02).
     #[arg(long)]
     dt: Option<f64>,
+    /// Inner steps of the solid-fluid force per step (r-RESPA multiple time stepping; 1 = off).
+    #[arg(long, default_value_t = 1)]
+    inner_steps: u32,
     /// Time run before sampling, for the flow to set in (DPD time units; the box's slowest
     /// viscous mode relaxes in about L² / (4π² η / ρ)).
     #[arg(long, default_value_t = 50.0)]
@@ -77,6 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         fluid_repulsion: args.a_fluid,
         repulsion,
         dt: args.dt,
+        inner_steps: args.inner_steps,
         equilibrate_time: args.equilibrate,
         sample_time: args.time,
         seed: args.seed,
@@ -101,7 +105,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.json {
         let out = serde_json::json!({
             "radius": args.radius, "box": setup.edge, "force": args.force, "density": args.density,
-            "a_fluid": args.a_fluid, "repulsion": o.repulsion, "dt": o.dt, "equilibrate": args.equilibrate,
+            "a_fluid": args.a_fluid, "repulsion": o.repulsion, "dt": o.dt, "inner_steps": args.inner_steps,
+            "equilibrate": args.equilibrate,
             "time": args.time,
             "fluid_particles": o.fluid_particles, "seed": args.seed,
             "velocity": o.velocity, "velocity_err": o.velocity_err, "velocity_stokes": o.velocity_stokes,
@@ -122,7 +127,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             o.velocity_err / o.velocity_stokes,
             o.reynolds
         );
-        println!("a_SL = {:.1}, dt = {:.5}, closest fluid particle at {:.3} r_S", o.repulsion, o.dt, o.closest_fluid);
+        println!(
+            "a_SL = {:.1}, dt = {:.5} ({} inner steps), closest fluid particle at {:.3} r_S",
+            o.repulsion, o.dt, args.inner_steps, o.closest_fluid
+        );
     }
     Ok(())
 }

@@ -227,22 +227,19 @@ impl Observer for Crash {
     }
 }
 
-#[test]
-fn a_crashed_run_resumes_bitwise() {
-    let mut scenario = small();
-    scenario.stop.max_time = 0.75e-3;
-    // Only bitwise identity matters here: a coarse calibration (it is part of the checkpoint).
-    scenario.mean_force.gap_step = 0.7;
-    scenario.mean_force.sample_time = 2.0;
-    let whole_dir = out_dir("whole");
-    let whole = run(&scenario, &RunOptions { out_dir: Some(whole_dir.clone()), resume: false }, &mut Quiet).unwrap();
+/// Runs `scenario` whole, and again crashed after settling step `crash_after` (past a
+/// checkpoint) and resumed: the two give the same summary, state and files.
+fn crash_and_resume(name: &str, scenario: &Scenario, crash_after: u64) {
+    let whole_dir = out_dir(&format!("{name}-whole"));
+    let whole = run(scenario, &RunOptions { out_dir: Some(whole_dir.clone()), resume: false }, &mut Quiet).unwrap();
 
-    let dir = out_dir("crashed");
+    let dir = out_dir(&format!("{name}-crashed"));
     let crashed = catch_unwind(AssertUnwindSafe(|| {
-        let _ = run(&scenario, &RunOptions { out_dir: Some(dir.clone()), resume: false }, &mut Crash { after: 5000 });
+        let _ =
+            run(scenario, &RunOptions { out_dir: Some(dir.clone()), resume: false }, &mut Crash { after: crash_after });
     }));
     assert!(crashed.is_err(), "the run was meant to crash");
-    let resumed = run(&scenario, &RunOptions { out_dir: Some(dir.clone()), resume: true }, &mut Quiet).unwrap();
+    let resumed = run(scenario, &RunOptions { out_dir: Some(dir.clone()), resume: true }, &mut Quiet).unwrap();
     assert_eq!(resumed.state_hash, whole.state_hash);
     assert_eq!(without_elapsed(&resumed), without_elapsed(&whole));
     let read = |d: &PathBuf, f: &str| std::fs::read(d.join(f)).unwrap();
@@ -252,10 +249,36 @@ fn a_crashed_run_resumes_bitwise() {
 
     // A foreign file in place of the checkpoint is refused, not loaded.
     std::fs::write(dir.join("checkpoint.bin"), b"not a checkpoint at all, just text").unwrap();
-    let e = message(run(&scenario, &RunOptions { out_dir: Some(dir.clone()), resume: true }, &mut Quiet));
+    let e = message(run(scenario, &RunOptions { out_dir: Some(dir.clone()), resume: true }, &mut Quiet));
     assert!(e.contains("checkpoint.bin") && e.contains("magic"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&whole_dir);
+}
+
+/// The small column, short, with a coarse calibration: only bitwise identity matters for a
+/// resume (the calibration is part of the checkpoint).
+fn short() -> Scenario {
+    let mut scenario = small();
+    scenario.stop.max_time = 0.75e-3;
+    scenario.mean_force.gap_step = 0.7;
+    scenario.mean_force.sample_time = 2.0;
+    scenario
+}
+
+#[test]
+fn a_crashed_run_resumes_bitwise() {
+    crash_and_resume("plain", &short(), 5000);
+}
+
+#[test]
+fn a_crashed_run_with_inner_steps_resumes_bitwise() {
+    // r-RESPA: the grains' forces on 4 inner steps, whose contact history counts inner steps.
+    let mut scenario = short();
+    scenario.time_step.inner_steps = 4;
+    scenario.output.record_every = 50;
+    scenario.output.trajectory_every = 400;
+    scenario.output.checkpoint_every = 800;
+    crash_and_resume("respa", &scenario, 1000);
 }
 
 #[test]

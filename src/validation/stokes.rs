@@ -46,8 +46,11 @@ pub struct StokesSetup {
     pub repulsion: Repulsion,
     /// Solid density over fluid density.
     pub density_ratio: f64,
-    /// Time step; `None` = the solid-fluid limit 0.1 √(m r_cut / a_SL), at most 0.02.
+    /// Time step; `None` = the solid-fluid limit 0.1 √(m r_cut / a_SL) times `inner_steps`, at
+    /// most 0.02.
     pub dt: Option<f64>,
+    /// Inner steps of the solid-fluid force per step (r-RESPA; 1 = one step for everything).
+    pub inner_steps: u32,
     /// Time before sampling.
     pub equilibrate_time: f64,
     /// Time sampled.
@@ -74,6 +77,7 @@ impl StokesSetup {
             repulsion: Repulsion::DensityFit(Default::default()),
             density_ratio: 2.7,
             dt: None,
+            inner_steps: 1,
             equilibrate_time: 50.0,
             sample_time: 500.0,
             blocks: 10,
@@ -135,18 +139,18 @@ pub fn simulation(setup: &StokesSetup) -> Result<(Simulation, f64), ExperimentEr
     let repulsion = coupling.repulsion(SOLID).unwrap_or(0.0);
     let dt = match setup.dt {
         Some(dt) => dt,
-        None => coupling.stable_time_step(1.0)?.min(0.02),
+        None => (setup.inner_steps as f64 * coupling.stable_time_step(1.0)?).min(0.02),
     };
     let dpd =
         DpdKernel::new(2, setup.kt)?.with_pair(FLUID, FLUID, DpdPair::new(setup.fluid_repulsion, setup.gamma, 1.0)?)?;
     let (solids, fluids) = (SpeciesSet::of(&[SOLID]), SpeciesSet::of(&[FLUID]));
-    let sim = Simulation::builder(particles, domain)
-        .time_step(dt)
-        .seed(setup.seed)
-        .force(PairField::new(dpd)?)
-        .force(coupling.field()?)
-        .force(BalancedForce::new(Vec3::X * setup.force, solids, fluids)?)
-        .build()?;
+    let builder = Simulation::builder(particles, domain).time_step(dt).seed(setup.seed).force(PairField::new(dpd)?);
+    // The stiff solid-fluid repulsion on the inner steps of r-RESPA when there are several.
+    let builder = match setup.inner_steps {
+        1 => builder.force(coupling.field()?),
+        n => builder.inner_force(coupling.field()?).inner_steps(n),
+    };
+    let sim = builder.force(BalancedForce::new(Vec3::X * setup.force, solids, fluids)?).build()?;
     Ok((sim, repulsion))
 }
 

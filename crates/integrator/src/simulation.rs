@@ -1,8 +1,8 @@
 //! The simulation driver: particles, box, force fields, neighbour structure and time stepping.
 
 use dpd_core::{
-    Accumulators, ChannelId, Channels, Domain, ForceField, ForceSum, Neighbor, Particles, Reflection, RotationArrays,
-    StepContext, TimeStepLimit, Vec3, VerletList,
+    Accumulators, ChannelId, Channels, CoreError, Domain, ForceField, ForceSum, Neighbor, Particles, Reflection,
+    RotationArrays, StepContext, TimeStepLimit, Vec3, VerletList,
 };
 
 use rayon::prelude::*;
@@ -35,6 +35,8 @@ pub struct SimulationBuilder {
     skin: f64,
     neighbor: Option<Box<dyn Neighbor>>,
     forces: ForceSum,
+    inner: ForceSum,
+    inner_steps: u32,
     start_step: u64,
     reflection: Option<Reflection>,
     dt_is_cap: bool,
@@ -108,15 +110,59 @@ impl SimulationBuilder {
         self
     }
 
+    /// Adds a force field of the inner loop of r-RESPA multiple time stepping (Tuckerman, Berne
+    /// & Martyna, J. Chem. Phys. 97, 1990 (1992)): it is evaluated
+    /// [`SimulationBuilder::inner_steps`] times a step, at the inner step Δt / n, while the
+    /// fields added with [`SimulationBuilder::force`] are evaluated once a step and kick with
+    /// Δt. For the stiff, cheap parts of a model (DEM contacts, the solid-fluid repulsion) next
+    /// to a soft, costly one (the DPD fluid). Needs λ = 0.5.
+    pub fn inner_force(mut self, field: impl ForceField + 'static) -> Self {
+        self.inner.push(Box::new(field));
+        self
+    }
+
+    /// Adds a boxed force field of the inner loop (see [`SimulationBuilder::inner_force`]).
+    pub fn boxed_inner_force(mut self, field: Box<dyn ForceField>) -> Self {
+        self.inner.push(field);
+        self
+    }
+
+    /// Inner steps n per step (default 1) for the fields added with
+    /// [`SimulationBuilder::inner_force`]; their time-step limits bound Δt / n. Without inner
+    /// fields it changes nothing.
+    pub fn inner_steps(mut self, n: u32) -> Self {
+        self.inner_steps = n;
+        self
+    }
+
     /// Validates everything and builds the neighbour lists.
     pub fn build(self) -> Result<Simulation, SimError> {
         let requested = self.dt.ok_or(SimError::Missing { setting: "time_step" })?;
         let seed = self.seed.ok_or(SimError::Missing { setting: "seed" })?;
+        if self.inner_steps == 0 {
+            return Err(CoreError::OutOfRange { field: "inner_steps", value: 0.0, allowed: ">= 1" }.into());
+        }
+        let respa = !self.inner.fields().is_empty();
+        if respa && self.lambda != 0.5 {
+            return Err(CoreError::OutOfRange {
+                field: "lambda",
+                value: self.lambda,
+                allowed: "0.5 with inner force fields (r-RESPA is plain velocity-Verlet)",
+            }
+            .into());
+        }
+        let n = if respa { self.inner_steps } else { 1 };
         let mut particles = self.particles;
         particles.validate()?;
         particles.shrink_to_fit();
         let mut limits = Vec::new();
         self.forces.time_step_limits(&particles, &mut limits)?;
+        let mut inner_limits = Vec::new();
+        self.inner.time_step_limits(&particles, &mut inner_limits)?;
+        limits.extend(inner_limits.into_iter().map(|l| TimeStepLimit {
+            dt: l.dt * n as f64,
+            reason: if n == 1 { l.reason } else { format!("{} on the inner step, {n} a step", l.reason) },
+        }));
         // Fields sharing a kernel (a DEM pair field and its walls) each report the kernel's limit:
         // keep it once.
         let mut distinct: Vec<TimeStepLimit> = Vec::with_capacity(limits.len());
@@ -128,23 +174,29 @@ impl SimulationBuilder {
         let limits = distinct;
         let dt = if self.dt_is_cap { limits.iter().map(|l| l.dt).fold(requested, f64::min) } else { requested };
         let scheme = VelocityVerlet::new(dt, self.lambda)?;
-        self.forces
-            .check(&particles, &StepContext { step: 0, dt, lambda: scheme.lambda(), seed, domain: &self.domain })?;
+        let lambda = scheme.lambda();
+        let ctx = StepContext { step: self.start_step, dt, lambda, seed, domain: &self.domain };
+        self.forces.check(&particles, &ctx)?;
+        let inner_ctx = StepContext { step: self.start_step * n as u64, dt: dt / n as f64, ..ctx };
+        self.inner.check(&particles, &inner_ctx)?;
         let mut neighbor = match self.neighbor {
             Some(n) => n,
             None => Box::new(VerletList::new(self.skin)?),
         };
-        let channel_ids = self
-            .forces
-            .channels()
-            .into_iter()
-            .map(|spec| neighbor.add_channel(spec, &self.domain))
-            .collect::<Result<Vec<ChannelId>, _>>()?;
-        let mut forces = self.forces;
-        if !channel_ids.is_empty() {
+        let mut add_channels = |sum: &ForceSum| {
+            sum.channels()
+                .into_iter()
+                .map(|spec| neighbor.add_channel(spec, &self.domain))
+                .collect::<Result<Vec<_>, _>>()
+        };
+        let channel_ids = add_channels(&self.forces)?;
+        let inner_channel_ids = add_channels(&self.inner)?;
+        let (mut forces, mut inner) = (self.forces, self.inner);
+        if !channel_ids.is_empty() || !inner_channel_ids.is_empty() {
             let report = neighbor.update(&mut particles, &self.domain)?;
             if let Some(perm) = neighbor.last_permutation().filter(|_| report.reordered) {
                 forces.particles_reordered(perm);
+                inner.particles_reordered(perm);
             }
         }
         Ok(Simulation {
@@ -153,6 +205,7 @@ impl SimulationBuilder {
             neighbor,
             forces,
             channel_ids,
+            inner: Respa { fields: inner, channel_ids: inner_channel_ids, steps: n, ..Respa::default() },
             scheme,
             step: self.start_step,
             seed,
@@ -168,6 +221,40 @@ impl SimulationBuilder {
             stepping: std::time::Duration::ZERO,
             neighbor_time: std::time::Duration::ZERO,
         })
+    }
+}
+
+/// The inner loop of r-RESPA: its fields, their channels and what they computed, and the outer
+/// fields' forces kept between the steps (the particles' own arrays hold the inner forces).
+#[derive(Default)]
+struct Respa {
+    fields: ForceSum,
+    channel_ids: Vec<ChannelId>,
+    /// Inner steps a step (1 without inner fields).
+    steps: u32,
+    energy: f64,
+    virial: f64,
+    outer_force: Vec<Vec3>,
+    outer_torque: Vec<Vec3>,
+    /// Scratch for re-sorting the outer forces.
+    scratch: Vec<Vec3>,
+}
+
+impl Respa {
+    fn active(&self) -> bool {
+        !self.fields.fields().is_empty()
+    }
+
+    /// The outer forces and torques re-sorted with the particles.
+    fn particles_reordered(&mut self, new_to_old: &[u32]) {
+        self.fields.particles_reordered(new_to_old);
+        for array in [&mut self.outer_force, &mut self.outer_torque] {
+            if array.len() == new_to_old.len() {
+                self.scratch.clear();
+                self.scratch.extend(new_to_old.iter().map(|&old| array[old as usize]));
+                std::mem::swap(array, &mut self.scratch);
+            }
+        }
     }
 }
 
@@ -190,6 +277,7 @@ pub struct Simulation {
     neighbor: Box<dyn Neighbor>,
     forces: ForceSum,
     channel_ids: Vec<ChannelId>,
+    inner: Respa,
     scheme: VelocityVerlet,
     step: u64,
     seed: u64,
@@ -264,6 +352,8 @@ impl Simulation {
             skin: 0.5,
             neighbor: None,
             forces: ForceSum::new(),
+            inner: ForceSum::new(),
+            inner_steps: 1,
             start_step: 0,
             reflection: None,
             dt_is_cap: false,
@@ -298,12 +388,17 @@ impl Simulation {
             steps: self.step - self.first_step,
             total: self.stepping,
             neighbor: self.neighbor_time,
-            fields: self.forces.field_times().into_iter().map(|(n, t)| (n.to_string(), t)).collect(),
+            fields: (self.forces.field_times().into_iter())
+                .chain(self.inner.fields.field_times())
+                .map(|(n, t)| (n.to_string(), t))
+                .collect(),
         }
     }
 
     /// Advances one step: a half kick of v (and ω), a drift of x, the neighbour update, the new
-    /// forces (and torques), and the second half kick.
+    /// forces (and torques), and the second half kick. With inner fields (r-RESPA) the outer
+    /// forces kick for half a step at each end, around n such inner steps of the inner
+    /// fields; [`Particles::forces`] then holds the inner forces.
     pub fn advance(&mut self) -> Result<(), SimError> {
         let started = std::time::Instant::now();
         let result = self.advance_untimed();
@@ -312,18 +407,62 @@ impl Simulation {
     }
 
     fn advance_untimed(&mut self) -> Result<(), SimError> {
+        if self.inner.active() {
+            return self.advance_respa();
+        }
         if !self.forces_current {
             self.compute_forces()?;
         }
         let dt = self.scheme.dt();
+        // The modified scheme's predicted velocities need these forces; otherwise this is their
+        // last use.
+        self.kick_and_drift(dt, !self.scheme.needs_prediction());
+        self.step += 1;
+        self.forces_current = false;
+        self.update_neighbors()?;
+        self.compute_forces()?;
+        let spin_finite = self.kick_rotation(0.5 * dt, false);
+        let (x, v, f, inv_m) = self.particles.integration_arrays();
+        let finite = kick(v, x, f, inv_m, 0.5 * dt);
+        self.check_finite(finite && spin_finite)
+    }
+
+    /// One step of r-RESPA: a half kick with the outer forces, n inner velocity-Verlet steps of
+    /// Δt / n with the inner forces (each with its drift, neighbour update and inner
+    /// evaluation), the outer forces at the new positions, and their second half kick.
+    fn advance_respa(&mut self) -> Result<(), SimError> {
+        if !self.forces_current {
+            self.compute_inner(self.step * self.inner.steps as u64)?;
+            self.compute_outer()?;
+        }
+        let dt = self.scheme.dt();
+        let h = dt / self.inner.steps as f64;
+        self.kick_outer(0.5 * dt);
+        let mut spin_finite = true;
+        for k in 1..=self.inner.steps as u64 {
+            self.kick_and_drift(h, true);
+            self.forces_current = false;
+            self.update_neighbors()?;
+            self.compute_inner((self.step * self.inner.steps as u64) + k)?;
+            spin_finite &= self.kick_rotation(0.5 * h, false);
+            let (x, v, f, inv_m) = self.particles.integration_arrays();
+            kick(v, x, f, inv_m, 0.5 * h);
+        }
+        self.step += 1;
+        self.compute_outer()?;
+        let finite = self.kick_outer(0.5 * dt);
+        self.check_finite(finite && spin_finite)
+    }
+
+    /// v += `dt`/2 · f/m, x += `dt` v (and ω += `dt`/2 · T/I) with the particles' forces, then
+    /// the reflections at closed faces; `clear` zeroes the forces as they are read.
+    fn kick_and_drift(&mut self, dt: f64, clear: bool) {
         let kick_and_drift = |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
             *v += (0.5 * dt * inv_m) * f;
             *x += dt * *v;
         };
-        // The modified scheme's predicted velocities need these forces; otherwise this is their
-        // last use.
-        self.particles.update_with_forces(!self.scheme.needs_prediction(), kick_and_drift);
-        self.kick_rotation(0.5 * dt);
+        self.particles.update_with_forces(clear, kick_and_drift);
+        self.kick_rotation(0.5 * dt, false);
         if let Some(rule) = self.reflection {
             let domain = &self.domain;
             let (x, v, _, _) = self.particles.integration_arrays();
@@ -331,27 +470,31 @@ impl Simulation {
                 self.reflections += domain.reflect(x, v, rule) as u64;
             }
         }
-        self.step += 1;
-        self.forces_current = false;
+    }
+
+    /// The half kick of the outer forces (r-RESPA); returns whether every v, x and ω is finite.
+    fn kick_outer(&mut self, half_dt: f64) -> bool {
+        let (x, v, _, inv_m) = self.particles.integration_arrays();
+        kick(v, x, &self.inner.outer_force, inv_m, half_dt) & self.kick_rotation(half_dt, true)
+    }
+
+    /// The neighbour update after a drift, passing a re-sort on to the force fields.
+    fn update_neighbors(&mut self) -> Result<(), SimError> {
         let neighbor_started = std::time::Instant::now();
         let report = self.neighbor.update(&mut self.particles, &self.domain)?;
         self.neighbor_time += neighbor_started.elapsed();
         if report.reordered {
             if let Some(perm) = self.neighbor.last_permutation() {
                 self.forces.particles_reordered(perm);
+                self.inner.particles_reordered(perm);
             }
         }
-        self.compute_forces()?;
-        let spin_finite = self.kick_rotation(0.5 * dt);
-        let (x, v, f, inv_m) = self.particles.integration_arrays();
-        let probe = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).fold(
-            || Vec3::ZERO,
-            |probe, ((v, x), (f, inv_m))| {
-                *v += (0.5 * dt * inv_m) * *f;
-                probe + non_finite_probe(*v) + non_finite_probe(*x)
-            },
-        );
-        if probe.reduce(|| Vec3::ZERO, |a, b| a + b) == Vec3::ZERO && spin_finite {
+        Ok(())
+    }
+
+    /// Ok if `finite`, else the blow-up error naming the first non-finite particle.
+    fn check_finite(&self, finite: bool) -> Result<(), SimError> {
+        if finite {
             return Ok(());
         }
         let p = &self.particles;
@@ -369,12 +512,18 @@ impl Simulation {
         Err(SimError::BlowUp { step: self.step, id: p.ids()[i], quantity, value })
     }
 
-    /// ω += `half_dt` T / I for every rotating particle; returns whether every rotating
-    /// particle's ω is finite. Where few particles rotate (grains in a fluid) only those are
-    /// visited; the others' ω would not change (I⁻¹ = 0).
-    fn kick_rotation(&mut self, half_dt: f64) -> bool {
-        let RotationArrays { angular_velocities: w, torques: t, inverse_inertias: inv_i, spinning_ids, index_of_id } =
+    /// ω += `half_dt` T / I for every rotating particle, with the particles' torques or (`outer`)
+    /// the outer fields' torques of r-RESPA; returns whether every rotating particle's ω is
+    /// finite. Where few particles rotate (grains in a fluid) only those are visited; the
+    /// others' ω would not change (I⁻¹ = 0).
+    fn kick_rotation(&mut self, half_dt: f64, outer: bool) -> bool {
+        let RotationArrays { angular_velocities: w, torques, inverse_inertias: inv_i, spinning_ids, index_of_id } =
             self.particles.rotation_arrays();
+        let t = if outer { &self.inner.outer_torque[..] } else { torques };
+        if t.len() != w.len() {
+            // The outer fields exert no torque (their buffer is kept empty).
+            return true;
+        }
         if spinning_ids.len() * SPARSE_SPIN_FRACTION < w.len() {
             let mut probe = Vec3::ZERO;
             for &id in spinning_ids {
@@ -420,6 +569,40 @@ impl Simulation {
         self.energy = out.energy;
         self.virial = out.virial;
         self.forces_current = true;
+        Ok(())
+    }
+
+    /// Evaluates the inner fields of r-RESPA into the particles' forces, as inner step `index`
+    /// (step · n + k) of length Δt / n.
+    fn compute_inner(&mut self, index: u64) -> Result<(), SimError> {
+        let dt = self.scheme.dt() / self.inner.steps as f64;
+        self.particles.clear_forces();
+        let split = self.particles.split_for_forces(None, None)?;
+        let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
+        let ctx = StepContext { step: index, dt, lambda: 0.5, seed: self.seed, domain: &self.domain };
+        let channels = Channels::new(self.neighbor.as_ref(), &self.inner.channel_ids);
+        self.inner.fields.accumulate(&ctx, &split.view, channels, &mut out)?;
+        (self.inner.energy, self.inner.virial) = (out.energy, out.virial);
+        self.forces_current = true;
+        Ok(())
+    }
+
+    /// Evaluates the outer fields of r-RESPA (at step [`Simulation::step`], length Δt) into
+    /// their own force and torque arrays.
+    fn compute_outer(&mut self) -> Result<(), SimError> {
+        let Respa { outer_force, outer_torque, .. } = &mut self.inner;
+        let n = self.particles.len();
+        outer_force.clear();
+        outer_force.resize(n, Vec3::ZERO);
+        outer_torque.clear();
+        outer_torque.resize(self.particles.torques().len(), Vec3::ZERO);
+        let split = self.particles.split_for_forces(None, None)?;
+        let mut out = Accumulators { force: outer_force, torque: outer_torque, energy: 0.0, virial: 0.0 };
+        let ctx =
+            StepContext { step: self.step, dt: self.scheme.dt(), lambda: 0.5, seed: self.seed, domain: &self.domain };
+        let channels = Channels::new(self.neighbor.as_ref(), &self.channel_ids);
+        self.forces.accumulate(&ctx, &split.view, channels, &mut out)?;
+        (self.energy, self.virial) = (out.energy, out.virial);
         Ok(())
     }
 
@@ -477,32 +660,55 @@ impl Simulation {
         self.reflections
     }
 
-    /// The force fields, in evaluation order.
+    /// The force fields evaluated once a step, in evaluation order.
     pub fn forces(&self) -> &ForceSum {
         &self.forces
+    }
+
+    /// The force fields of the inner loop (r-RESPA; empty without them).
+    pub fn inner_forces(&self) -> &ForceSum {
+        &self.inner.fields
+    }
+
+    /// Inner steps a step (1 without inner fields).
+    pub fn inner_steps(&self) -> u32 {
+        self.inner.steps
     }
 
     /// The first force field of type `T`, e.g. a `PairField` whose contact history a checkpoint
     /// saves.
     pub fn field<T: ForceField>(&self) -> Option<&T> {
-        self.forces.find::<T>()
+        self.forces.find::<T>().or_else(|| self.inner.fields.find::<T>())
+    }
+
+    /// The step count the first force field of type `T` evaluates with: [`Simulation::step`],
+    /// or step · n for a field of the inner loop (r-RESPA), whose inner steps each count. A
+    /// restart restores a field's contact history for this step.
+    pub fn field_step<T: ForceField>(&self) -> Option<u64> {
+        match self.forces.find::<T>() {
+            Some(_) => Some(self.step),
+            None => self.inner.fields.find::<T>().map(|_| self.step * self.inner.steps as u64),
+        }
     }
 
     /// The first force field of type `T`, mutably (forces are recomputed before the next step),
     /// e.g. to restore contact history at a restart.
     pub fn field_mut<T: ForceField>(&mut self) -> Option<&mut T> {
         self.forces_current = false;
-        self.forces.find_mut::<T>()
+        if self.forces.find::<T>().is_some() {
+            return self.forces.find_mut::<T>();
+        }
+        self.inner.fields.find_mut::<T>()
     }
 
     /// Potential energy of the last force evaluation.
     pub fn potential_energy(&self) -> f64 {
-        self.energy
+        self.energy + self.inner.energy
     }
 
     /// Virial W = Σ r_ij · F_ij of the last force evaluation (all fields, all force parts).
     pub fn virial(&self) -> f64 {
-        self.virial
+        self.virial + self.inner.virial
     }
 
     /// Kinetic temperature (see [`observables::kinetic_temperature`]).
@@ -515,6 +721,18 @@ impl Simulation {
     pub fn pressure(&self) -> f64 {
         observables::virial_pressure(self.particles.kinetic_energy(), self.virial, self.domain.volume())
     }
+}
+
+/// v += `half_dt` · f/m for every particle; returns whether every v and x is finite.
+fn kick(v: &mut [Vec3], x: &[Vec3], f: &[Vec3], inv_m: &[f64], half_dt: f64) -> bool {
+    let probe = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).fold(
+        || Vec3::ZERO,
+        |probe, ((v, x), (f, inv_m))| {
+            *v += (half_dt * inv_m) * *f;
+            probe + non_finite_probe(*v) + non_finite_probe(*x)
+        },
+    );
+    probe.reduce(|| Vec3::ZERO, |a, b| a + b) == Vec3::ZERO
 }
 
 /// Zero for a finite vector, NaN in a component that is infinite or NaN: summed over the

@@ -3,32 +3,12 @@
 //! temperature convention, and the λ validation.
 
 use dpd_core::noise::{NoiseDistribution, PairNoise};
-use dpd_core::{init, Domain, Pair, PairField, PairKernel, PairResult, ParticleInit, Particles, Species, Vec3};
+use dpd_core::{init, Domain, PairField, ParticleInit, Particles, Species, Vec3};
 use integrator::observables::{kinetic_temperature, BlockAverage, RadialDistribution};
 use integrator::{SimError, Simulation, VelocityVerlet};
 
-/// A linear spring of stiffness k between all pairs closer than 2: F = -k r (rest length 0).
-struct Spring {
-    k: f64,
-}
-
-impl PairKernel for Spring {
-    type History = ();
-    fn species_count(&self) -> u16 {
-        1
-    }
-    fn cutoff(&self, _: Species, _: Species) -> Option<f64> {
-        Some(2.0)
-    }
-    fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
-        PairResult {
-            force: -self.k * pair.r,
-            energy: 0.5 * self.k * pair.dist * pair.dist,
-            virial: -self.k * pair.dist * pair.dist,
-            ..Default::default()
-        }
-    }
-}
+mod common;
+use common::Spring;
 
 #[test]
 fn harmonic_pair_oscillates_with_the_exact_period_and_bounded_energy() {

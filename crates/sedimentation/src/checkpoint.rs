@@ -101,11 +101,14 @@ impl SimulationState {
     /// Restores the DEM histories into `sim` (built from [`SimulationState::particles`] with
     /// `start_step(self.step)`).
     pub fn restore_histories(&self, sim: &mut Simulation) {
-        if let Some(f) = sim.field_mut::<PairField<DemKernel>>() {
-            f.restore_history(self.step, &self.contacts);
+        // A field on the inner steps of r-RESPA counts them: its step is not the run's.
+        let step = sim.field_step::<PairField<DemKernel>>();
+        if let (Some(f), Some(step)) = (sim.field_mut::<PairField<DemKernel>>(), step) {
+            f.restore_history(step, &self.contacts);
         }
-        if let Some(f) = sim.field_mut::<PlaneWalls<DemKernel>>() {
-            f.restore_history(self.step, &self.wall_contacts);
+        let step = sim.field_step::<PlaneWalls<DemKernel>>();
+        if let (Some(f), Some(step)) = (sim.field_mut::<PlaneWalls<DemKernel>>(), step) {
+            f.restore_history(step, &self.wall_contacts);
         }
     }
 }

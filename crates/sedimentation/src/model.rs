@@ -6,7 +6,9 @@
 use coupling::{FluidWall, MeanForceCorrection, Repulsion, SolidFluidKernel};
 use dem_contact::{ContactLaw, DemKernel};
 use dpd_core::dpd::{DpdKernel, DpdPair};
-use dpd_core::{Domain, Gravity, PairField, Particles, Plane, PlaneWalls, Reflection, Species, SpeciesSet, Vec3};
+use dpd_core::{
+    Domain, ForceField, Gravity, PairField, Particles, Plane, PlaneWalls, Reflection, Species, SpeciesSet, Vec3,
+};
 use integrator::Simulation;
 
 use crate::calibration::PairCalibration;
@@ -137,14 +139,21 @@ pub fn simulation(
     let mut builder = Simulation::builder(particles, domain)
         .seed(scenario.seed)
         .start_step(start_step)
-        .reflect_at_closed_faces(Reflection::BounceBack)
-        .force(PairField::new(dem.clone())?.named("DEM contacts"))
-        .force(walls);
+        .reflect_at_closed_faces(Reflection::BounceBack);
     let g = -plan.gravity * Vec3::Z;
     if stage == Stage::Dry {
         // No fluid: the DEM limit alone sets the step.
-        return Ok(builder.time_step_at_most(f64::INFINITY).force(Gravity::new(g, grains)?).build()?);
+        return Ok(builder
+            .time_step_at_most(f64::INFINITY)
+            .force(PairField::new(dem)?.named("DEM contacts"))
+            .force(walls)
+            .force(Gravity::new(g, grains)?)
+            .build()?);
     }
+    // Every field in its order of evaluation, marked where it acts on the grains: those run on
+    // the inner steps of r-RESPA when there are several.
+    let mut fields: Vec<(Box<dyn ForceField>, bool)> =
+        vec![(Box::new(PairField::new(dem)?.named("DEM contacts")), true), (Box::new(walls), true)];
     let fluid = &plan.fluid;
     let species_count = scenario.solids.len() as u16 + 2;
     let dpd = DpdKernel::new(species_count, fluid.kt)?.with_pair(
@@ -160,18 +169,16 @@ pub fn simulation(
             coupling.with_solid(solid_species(k), s.radius_range.0, s.radius_range.1, Repulsion::Value(s.repulsion))?;
     }
     let fluids = SpeciesSet::of(&[FLUID]);
-    builder = builder
-        .time_step_at_most(scenario.time_step.fluid)
-        .force(PairField::new(dpd)?.named("DPD fluid"))
-        .force(coupling.field()?.named("solid-fluid"))
-        .force(FluidWall::new(2, fluids, fluid.repulsion, fluid.density, 1.0)?);
+    fields.push((Box::new(PairField::new(dpd)?.named("DPD fluid")), false));
+    fields.push((Box::new(coupling.field()?.named("solid-fluid")), true));
+    fields.push((Box::new(FluidWall::new(2, fluids, fluid.repulsion, fluid.density, 1.0)?), false));
     if scenario.container.side_walls {
         for axis in 0..2 {
-            builder = builder.force(FluidWall::new(axis, fluids, fluid.repulsion, fluid.density, 1.0)?);
+            fields.push((Box::new(FluidWall::new(axis, fluids, fluid.repulsion, fluid.density, 1.0)?), false));
         }
     }
     if let Some(correction) = mean_force_correction(scenario, plan, calibration)? {
-        builder = builder.force(PairField::new(correction)?.named("mean-force correction"));
+        fields.push((Box::new(PairField::new(correction)?.named("mean-force correction")), true));
     }
     if stage == Stage::Settle {
         let gravity = if scenario.gravity.on_fluid {
@@ -179,7 +186,13 @@ pub fn simulation(
         } else {
             Gravity::new(g, grains)?.with_buoyancy(fluid.density)?
         };
-        builder = builder.force(gravity);
+        fields.push((Box::new(gravity), true));
+    }
+    let inner_steps = scenario.time_step.inner_steps;
+    builder = builder.time_step_at_most(scenario.time_step.fluid).inner_steps(inner_steps);
+    for (field, on_grains) in fields {
+        builder =
+            if on_grains && inner_steps > 1 { builder.boxed_inner_force(field) } else { builder.boxed_force(field) };
     }
     Ok(builder.build()?)
 }
@@ -187,14 +200,15 @@ pub fn simulation(
 /// Copies the DEM contact histories (grain pairs and grain-wall) of `from` into `to`, so a
 /// stage change or a restart keeps every contact's tangential spring.
 pub fn carry_history(from: &Simulation, to: &mut Simulation) {
-    let step = to.step();
     if let Some((_, entries)) = from.field::<PairField<DemKernel>>().map(|f| f.history()) {
-        if let Some(field) = to.field_mut::<PairField<DemKernel>>() {
+        let step = to.field_step::<PairField<DemKernel>>();
+        if let (Some(field), Some(step)) = (to.field_mut::<PairField<DemKernel>>(), step) {
             field.restore_history(step, &entries);
         }
     }
     if let Some((_, entries)) = from.field::<PlaneWalls<DemKernel>>().map(|f| f.history()) {
-        if let Some(field) = to.field_mut::<PlaneWalls<DemKernel>>() {
+        let step = to.field_step::<PlaneWalls<DemKernel>>();
+        if let (Some(field), Some(step)) = (to.field_mut::<PlaneWalls<DemKernel>>(), step) {
             field.restore_history(step, &entries);
         }
     }

@@ -260,7 +260,10 @@ impl Default for ContactSettings {
 }
 
 /// How the time step is chosen: the smallest of the fluid's step, the solid-fluid limit and
-/// the DEM limit t_c / steps_per_contact.
+/// the DEM limit t_c / steps_per_contact; with `inner_steps` n > 1, the grains' forces (DEM
+/// contacts and walls, the solid-fluid force, the mean-force correction, gravity) run on an
+/// inner step of Δt / n (r-RESPA), so their limits bound n Δt instead of Δt, while the fluid's
+/// own forces (DPD, fluid walls) are evaluated once a step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TimeStepPolicy {
@@ -268,11 +271,18 @@ pub struct TimeStepPolicy {
     pub fluid: f64,
     /// Steps per DEM contact duration.
     pub steps_per_contact: f64,
+    /// Inner steps of the grains' forces per fluid step (1 = one step for everything).
+    #[serde(default = "one_inner_step")]
+    pub inner_steps: u32,
+}
+
+fn one_inner_step() -> u32 {
+    1
 }
 
 impl Default for TimeStepPolicy {
     fn default() -> Self {
-        Self { fluid: 0.02, steps_per_contact: 50.0 }
+        Self { fluid: 0.02, steps_per_contact: 50.0, inner_steps: 1 }
     }
 }
 
@@ -518,6 +528,7 @@ impl Scenario {
         in_range("contact.max_overlap", self.contact.max_overlap, 0.0, 0.1, "in (0, 0.1]", true)?;
         in_range("time_step.fluid", self.time_step.fluid, 0.0, 0.06, "in (0, 0.06]", true)?;
         in_range("time_step.steps_per_contact", self.time_step.steps_per_contact, 10.0, 1e6, "in [10, 1e6]", false)?;
+        in_range("time_step.inner_steps", self.time_step.inner_steps as f64, 1.0, 100.0, "1 to 100", false)?;
         non_negative("gravity.acceleration", self.gravity.acceleration)?;
         positive("gravity.speed_up", self.gravity.speed_up)?;
         positive("mean_force.gap_step", self.mean_force.gap_step)?;

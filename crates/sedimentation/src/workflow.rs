@@ -409,9 +409,13 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
     let limit_steps = (scenario.stop.max_time / plan.units.time / dt).ceil() as u64;
     let max_steps = (first_step + limit_steps).div_ceil(record_every) * record_every - first_step;
     observer.message(&format!(
-        "time step {dt:.4e} (smallest of the fluid's {} and: {}); settling runs at most {max_steps} steps{}",
+        "time step {dt:.4e} (smallest of the fluid's {} and: {}){}; settling runs at most {max_steps} steps{}",
         scenario.time_step.fluid,
         limit_lines(&sim).join(", "),
+        match sim.inner_steps() {
+            1 => String::new(),
+            n => format!(", the grains' forces on {n} inner steps of {:.4e} (r-RESPA)", dt / n as f64),
+        },
         if relax_seconds_per_step.is_finite() {
             format!(
                 ", estimated wall time at most {:.1} min ({:.2} ms per step)",
