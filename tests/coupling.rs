@@ -9,24 +9,32 @@ use dpdem::validation::stokes::{drag, StokesSetup};
 
 #[test]
 fn grain_drifts_along_the_force_and_keeps_the_fluid_out() {
-    // r_S = 2 in a 14³ box, F = 20 (U ≈ 0.3, Re ≈ 4), 30 time units sampled. Too short and too
+    // r_S = 2 in a 14³ box, F = 20 (U ≈ 0.3, Re ≈ 4), 24 time units sampled. Too short and too
     // small a box for the Stokes comparison itself (that is `examples/stokes.rs`, figures in
     // docs/validation.md); what must hold regardless: the fluid stays outside the grain, and the
     // periodic images make the grain slower than Stokes' free-space velocity F / (6π η r_S).
     let setup = StokesSetup {
         edge: 14.0,
         force: 20.0,
-        equilibrate_time: 10.0,
-        sample_time: 30.0,
+        equilibrate_time: 8.0,
+        sample_time: 24.0,
         blocks: 6,
         ..StokesSetup::new(2.0)
     };
     let eta = 0.867;
-    let o = drag(&setup, eta, |_, _| {}).unwrap();
-    assert!(o.closest_fluid > 1.0, "a fluid particle came within {} r_S", o.closest_fluid);
     let free_space = setup.force / (6.0 * std::f64::consts::PI * eta * setup.radius);
-    assert!(o.velocity > 5.0 * o.velocity_err && o.velocity < free_space, "{o:?}");
-    assert!((o.temperature - 1.0).abs() < 0.05, "{o:?}");
+    let plain = drag(&setup, eta, |_, _| {}).unwrap();
+    // The same with the solid-fluid force on 3 inner steps (r-RESPA) and the fluid at 3 times
+    // the step: the same drag within the Brownian scatter of the two runs.
+    let respa = drag(&StokesSetup { inner_steps: 3, ..setup }, eta, |_, _| {}).unwrap();
+    assert!((respa.dt - 3.0 * plain.dt).abs() < 1e-12);
+    for o in [&plain, &respa] {
+        assert!(o.closest_fluid > 1.0, "a fluid particle came within {} r_S", o.closest_fluid);
+        assert!(o.velocity > 5.0 * o.velocity_err && o.velocity < free_space, "{o:?}");
+        assert!((o.temperature - 1.0).abs() < 0.05, "{o:?}");
+    }
+    let scatter = plain.velocity_err.hypot(respa.velocity_err);
+    assert!((respa.velocity - plain.velocity).abs() < 4.0 * scatter, "{respa:?} against {plain:?}");
 }
 
 fn grains_and_fluid(width: f64) -> (Particles, Domain) {
