@@ -1,8 +1,8 @@
 //! The simulation driver: particles, box, force fields, neighbour structure and time stepping.
 
 use dpd_core::{
-    Accumulators, ChannelId, Channels, CoreError, Domain, ForceField, ForceSum, Neighbor, Particles, Reflection,
-    RotationArrays, StepContext, TimeStepLimit, Vec3, VerletList,
+    Accumulators, ChannelId, Channels, CoreError, Domain, ForceField, ForceSplit, ForceSum, Neighbor, Particles,
+    Reflection, RotationArrays, StepContext, TimeStepLimit, Vec3, VerletList,
 };
 
 use rayon::prelude::*;
@@ -561,13 +561,11 @@ impl Simulation {
         };
         self.particles.clear_forces();
         let split = self.particles.split_for_forces(predicted, predicted_spin)?;
-        let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
         let ctx =
             StepContext { step: self.step, dt, lambda: self.scheme.lambda(), seed: self.seed, domain: &self.domain };
-        let channels = Channels::new(self.neighbor.as_ref(), &self.channel_ids);
-        self.forces.accumulate(&ctx, &split.view, channels, &mut out)?;
-        self.energy = out.energy;
-        self.virial = out.virial;
+        let neighbor = self.neighbor.as_ref();
+        let sum = &mut self.forces;
+        (self.energy, self.virial) = evaluate(sum, &self.channel_ids, neighbor, &ctx, split)?;
         self.forces_current = true;
         Ok(())
     }
@@ -578,11 +576,9 @@ impl Simulation {
         let dt = self.scheme.dt() / self.inner.steps as f64;
         self.particles.clear_forces();
         let split = self.particles.split_for_forces(None, None)?;
-        let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
         let ctx = StepContext { step: index, dt, lambda: 0.5, seed: self.seed, domain: &self.domain };
-        let channels = Channels::new(self.neighbor.as_ref(), &self.inner.channel_ids);
-        self.inner.fields.accumulate(&ctx, &split.view, channels, &mut out)?;
-        (self.inner.energy, self.inner.virial) = (out.energy, out.virial);
+        let Respa { fields, channel_ids, .. } = &mut self.inner;
+        (self.inner.energy, self.inner.virial) = evaluate(fields, channel_ids, self.neighbor.as_ref(), &ctx, split)?;
         self.forces_current = true;
         Ok(())
     }
@@ -591,18 +587,16 @@ impl Simulation {
     /// their own force and torque arrays.
     fn compute_outer(&mut self) -> Result<(), SimError> {
         let Respa { outer_force, outer_torque, .. } = &mut self.inner;
-        let n = self.particles.len();
         outer_force.clear();
-        outer_force.resize(n, Vec3::ZERO);
+        outer_force.resize(self.particles.len(), Vec3::ZERO);
         outer_torque.clear();
         outer_torque.resize(self.particles.torques().len(), Vec3::ZERO);
-        let split = self.particles.split_for_forces(None, None)?;
-        let mut out = Accumulators { force: outer_force, torque: outer_torque, energy: 0.0, virial: 0.0 };
+        let view = self.particles.split_for_forces(None, None)?.view;
+        let split = ForceSplit { view, force: outer_force, torque: outer_torque };
         let ctx =
             StepContext { step: self.step, dt: self.scheme.dt(), lambda: 0.5, seed: self.seed, domain: &self.domain };
-        let channels = Channels::new(self.neighbor.as_ref(), &self.channel_ids);
-        self.forces.accumulate(&ctx, &split.view, channels, &mut out)?;
-        (self.energy, self.virial) = (out.energy, out.virial);
+        let neighbor = self.neighbor.as_ref();
+        (self.energy, self.virial) = evaluate(&mut self.forces, &self.channel_ids, neighbor, &ctx, split)?;
         Ok(())
     }
 
@@ -721,6 +715,20 @@ impl Simulation {
     pub fn pressure(&self) -> f64 {
         observables::virial_pressure(self.particles.kinetic_energy(), self.virial, self.domain.volume())
     }
+}
+
+/// Sums the fields of `sum` (their channels `channel_ids`) over `split`'s view into its force
+/// and torque arrays; returns the energy and the virial.
+fn evaluate(
+    sum: &mut ForceSum,
+    channel_ids: &[ChannelId],
+    neighbor: &dyn Neighbor,
+    ctx: &StepContext<'_>,
+    split: ForceSplit<'_>,
+) -> Result<(f64, f64), SimError> {
+    let mut out = Accumulators { force: split.force, torque: split.torque, energy: 0.0, virial: 0.0 };
+    sum.accumulate(ctx, &split.view, Channels::new(neighbor, channel_ids), &mut out)?;
+    Ok((out.energy, out.virial))
 }
 
 /// v += `half_dt` · f/m for every particle; returns whether every v and x is finite.
