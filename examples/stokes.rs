@@ -11,7 +11,7 @@
 //! With `--json`, stdout gets exactly one JSON object; progress goes to stderr.
 
 use clap::Parser;
-use dpdem::core::Vec3;
+use dpdem::core::{RadiusCutoff, Vec3};
 use dpdem::coupling::Repulsion;
 use dpdem::validation::stokes::{drag, StokesSetup};
 use dpdem::validation::viscosity::{poiseuille, PoiseuilleSetup};
@@ -41,6 +41,10 @@ struct Args {
     /// Use Eq. 21 (in r_S) for a_SL instead of Eq. 19.
     #[arg(long)]
     radius_fit: bool,
+    /// The solid-fluid cutoff r_cut = SLOPE · r_S + OFFSET instead of Eq. 20's 1.249 r_S + 0.369
+    /// (the default box, 6 r_cut, follows it).
+    #[arg(long, num_args = 2, value_names = ["SLOPE", "OFFSET"])]
+    cutoff_rule: Option<Vec<f64>>,
     /// Time step (default: the solid-fluid limit times the inner steps, at most 0.02).
     #[arg(long)]
     dt: Option<f64>,
@@ -67,7 +71,11 @@ struct Args {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let defaults = StokesSetup::new(args.radius);
+    let cutoff_rule = args.cutoff_rule.as_deref().map(|v| RadiusCutoff { slope: v[0], offset: v[1] });
+    let mut defaults = StokesSetup::new(args.radius);
+    if let Some(rule) = cutoff_rule {
+        defaults.edge = (6.0 * rule.distance(args.radius, 0.0)).ceil();
+    }
     let repulsion = match (args.repulsion, args.radius_fit) {
         (Some(a), _) => Repulsion::Value(a),
         (None, true) => Repulsion::RadiusFit,
@@ -79,6 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         density: args.density,
         fluid_repulsion: args.a_fluid,
         repulsion,
+        cutoff_rule,
         dt: args.dt,
         inner_steps: args.inner_steps,
         equilibrate_time: args.equilibrate,
@@ -105,7 +114,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.json {
         let out = serde_json::json!({
             "radius": args.radius, "box": setup.edge, "force": args.force, "density": args.density,
-            "a_fluid": args.a_fluid, "repulsion": o.repulsion, "dt": o.dt, "inner_steps": args.inner_steps,
+            "a_fluid": args.a_fluid, "repulsion": o.repulsion,
+            "cutoff": o.cutoff, "dt": o.dt, "inner_steps": args.inner_steps,
             "equilibrate": args.equilibrate,
             "time": args.time,
             "fluid_particles": o.fluid_particles, "seed": args.seed,
@@ -128,8 +138,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             o.reynolds
         );
         println!(
-            "a_SL = {:.1}, dt = {:.5} ({} inner steps), closest fluid particle at {:.3} r_S",
-            o.repulsion, o.dt, args.inner_steps, o.closest_fluid
+            "a_SL = {:.1}, r_cut = {:.4}, dt = {:.5} ({} inner steps), closest fluid particle at {:.3} r_S",
+            o.repulsion, o.cutoff, o.dt, args.inner_steps, o.closest_fluid
         );
     }
     Ok(())

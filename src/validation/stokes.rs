@@ -7,7 +7,9 @@ use coupling::fits;
 use coupling::solid_fluid::{Repulsion, SolidFluidKernel};
 use dpd_core::dpd::{DpdKernel, DpdPair};
 use dpd_core::error::require_positive;
-use dpd_core::{init, BalancedForce, Domain, PairField, ParticleInit, Particles, Species, SpeciesSet, Vec3};
+use dpd_core::{
+    init, BalancedForce, Domain, PairField, ParticleInit, Particles, RadiusCutoff, Species, SpeciesSet, Vec3,
+};
 use integrator::observables::BlockAverage;
 use integrator::Simulation;
 
@@ -44,6 +46,8 @@ pub struct StokesSetup {
     pub kt: f64,
     /// How a_SL is chosen.
     pub repulsion: Repulsion,
+    /// The solid-fluid cutoff r_cut = slope · r_S + offset (`None`: Eq. 20, 1.249 r_S + 0.369).
+    pub cutoff_rule: Option<RadiusCutoff>,
     /// Solid density over fluid density.
     pub density_ratio: f64,
     /// Time step; `None` = the solid-fluid limit 0.1 √(m r_cut / a_SL) times `inner_steps`, at
@@ -62,7 +66,7 @@ pub struct StokesSetup {
 }
 
 impl StokesSetup {
-    /// r_S = `radius` in a cube 6 r_cut wide, water (a_LL = 25) at ρ = 3, γ = 4.5, k_BT = 1,
+    /// r_S = `radius` in a cube 6 r_cut (Eq. 20) wide, water (a_LL = 25) at ρ = 3, γ = 4.5, k_BT = 1,
     /// a_SL from Eq. 19, an aluminium-like solid (2.7), and a force of 2.
     pub fn new(radius: f64) -> Self {
         let r_cut = 1.249 * radius + 0.369;
@@ -75,6 +79,7 @@ impl StokesSetup {
             gamma: 4.5,
             kt: 1.0,
             repulsion: Repulsion::DensityFit(Default::default()),
+            cutoff_rule: None,
             density_ratio: 2.7,
             dt: None,
             inner_steps: 1,
@@ -114,13 +119,22 @@ pub struct StokesOutcome {
     pub closest_fluid: f64,
     /// Mean kinetic temperature.
     pub temperature: f64,
+    /// The solid-fluid cutoff r_cut of the grain.
+    pub cutoff: f64,
 }
 
 /// The measurement as a simulation: the fluid with the solid at the box centre and no fluid
 /// inside its cutoff, and the a_SL used.
 pub fn simulation(setup: &StokesSetup) -> Result<(Simulation, f64), ExperimentError> {
     let radius = require_positive("solid radius r_S", setup.radius)?;
-    let r_cut = fits::cutoff(radius)?;
+    fits::cutoff(radius)?;
+    let kernel =
+        SolidFluidKernel::new(2, setup.density, setup.kt, setup.gamma)?.with_fluid(FLUID)?.allow_below_minimum();
+    let kernel = match setup.cutoff_rule {
+        Some(rule) => kernel.with_cutoff_rule(rule.slope, rule.offset)?,
+        None => kernel,
+    };
+    let r_cut = kernel.solid_cutoff(radius);
     let domain = Domain::periodic_cube(setup.edge)?;
     let fluid = init::random_fluid(&domain, setup.density, setup.kt, setup.seed)?;
     let centre = domain.lo() + 0.5 * domain.lengths();
@@ -132,10 +146,7 @@ pub fn simulation(setup: &StokesSetup) -> Result<(Simulation, f64), ExperimentEr
             particles.push(ParticleInit::new(FLUID, *x).velocity(*v))?;
         }
     }
-    let coupling = SolidFluidKernel::new(2, setup.density, setup.kt, setup.gamma)?
-        .with_fluid(FLUID)?
-        .allow_below_minimum()
-        .with_solid(SOLID, radius, radius, setup.repulsion)?;
+    let coupling = kernel.with_solid(SOLID, radius, radius, setup.repulsion)?;
     let repulsion = coupling.repulsion(SOLID).unwrap_or(0.0);
     let dt = match setup.dt {
         Some(dt) => dt,
@@ -204,5 +215,8 @@ pub fn drag(
         fluid_particles: sim.particles().len() - 1,
         closest_fluid: closest / setup.radius,
         temperature: temperature / samples as f64,
+        cutoff: setup
+            .cutoff_rule
+            .map_or_else(|| fits::cutoff(setup.radius), |rule| Ok(rule.distance(setup.radius, 0.0)))?,
     })
 }

@@ -36,7 +36,8 @@ pub enum Eq19Reading {
     WholeRatio,
 }
 
-fn in_range(field: &'static str, value: f64, (lo, hi): (f64, f64), allowed: &'static str) -> Result<f64> {
+/// `value` if finite and within [lo, hi], else an out-of-range error naming `field` and `allowed`.
+pub(crate) fn in_range(field: &'static str, value: f64, (lo, hi): (f64, f64), allowed: &'static str) -> Result<f64> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(value)
     } else {

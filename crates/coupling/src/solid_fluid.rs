@@ -68,6 +68,7 @@ pub struct SolidFluidKernel {
     solids: Vec<Option<SolidSpecies>>,
     fluids: SpeciesSet,
     below_minimum_allowed: bool,
+    cutoff_rule: RadiusCutoff,
     distribution: NoiseDistribution,
     noise: PairNoise,
     random_scale: f64,
@@ -97,6 +98,7 @@ impl SolidFluidKernel {
             solids: vec![None; species_count as usize],
             fluids: SpeciesSet::default(),
             below_minimum_allowed: false,
+            cutoff_rule: EQ20_CUTOFF,
             distribution: NoiseDistribution::default(),
             noise: PairNoise::new(0, NOISE_STREAM, 0, NoiseDistribution::default()),
             random_scale: 0.0,
@@ -140,6 +142,47 @@ impl SolidFluidKernel {
     /// at the fluid's density (the weaker of the two fits: 775.8 at ρ = 3).
     pub fn minimum_repulsion(&self) -> Result<f64> {
         fits::min_repulsion_for_density(self.density, Eq19Reading::Amplitude)
+    }
+
+    /// Replaces Eq. 20's cutoff r_cut = 1.249 r_S + 0.369 by r_cut = `slope` · r_S + `offset`
+    /// for every solid species (slope in [1, 3], offset in [0, 3], lengths in DPD units): for
+    /// studies of the model, and for grains larger than Eq. 20 was validated for
+    /// (docs/validation.md, "Solids in the fluid").
+    ///
+    /// ```
+    /// use coupling::solid_fluid::{Repulsion, SolidFluidKernel};
+    /// use dpd_core::Species;
+    /// let kernel = SolidFluidKernel::new(2, 3.0, 1.0, 4.5).unwrap()
+    ///     .with_fluid(Species(0)).unwrap()
+    ///     .with_cutoff_rule(1.46, 0.0).unwrap()
+    ///     .with_solid(Species(1), 4.0, 4.0, Repulsion::DensityFit(Default::default())).unwrap();
+    /// assert!((kernel.solid_cutoff(4.0) - 5.84).abs() < 1e-12);
+    /// assert!(SolidFluidKernel::new(2, 3.0, 1.0, 4.5).unwrap().with_cutoff_rule(0.9, 0.0).is_err());
+    /// ```
+    pub fn with_cutoff_rule(mut self, slope: f64, offset: f64) -> Result<Self> {
+        self.cutoff_rule = RadiusCutoff {
+            slope: fits::in_range("solid-fluid cutoff slope", slope, (1.0, 3.0), "in [1, 3]")?,
+            offset: fits::in_range("solid-fluid cutoff offset", offset, (0.0, 3.0), "in [0, 3]")?,
+        };
+        if self.cutoff_rule.slope == 1.0 && self.cutoff_rule.offset == 0.0 {
+            return Err(CoreError::OutOfRange {
+                field: "solid-fluid cutoff offset",
+                value: offset,
+                allowed: "> 0 with slope 1 (the cutoff must reach beyond the grain's radius)",
+            });
+        }
+        Ok(self)
+    }
+
+    /// The cutoff rule r_cut = slope · r_S + offset (Eq. 20 unless
+    /// [`SolidFluidKernel::with_cutoff_rule`] replaced it).
+    pub fn cutoff_rule(&self) -> RadiusCutoff {
+        self.cutoff_rule
+    }
+
+    /// r_cut of a grain of radius `radius` under the kernel's rule (DPD length units).
+    pub fn solid_cutoff(&self, radius: f64) -> f64 {
+        self.cutoff_rule.distance(radius, 0.0)
     }
 
     /// Declares `species` solid grains with radii in [`min_radius`, `max_radius`] (within the
@@ -221,7 +264,7 @@ impl SolidFluidKernel {
 
     /// The neighbour channel the field asks for.
     pub fn channel(&self) -> ChannelSpec {
-        let range = self.solids.iter().flatten().map(|s| cutoff_of(s.max_radius)).fold(0.0, f64::max);
+        let range = self.solids.iter().flatten().map(|s| self.solid_cutoff(s.max_radius)).fold(0.0, f64::max);
         ChannelSpec::between(self.solid_species(), self.fluids, range)
     }
 
@@ -234,14 +277,13 @@ impl SolidFluidKernel {
             .solids
             .iter()
             .flatten()
-            .map(|s| 0.1 * (fluid_mass * cutoff_of(s.min_radius) / s.repulsion).sqrt())
+            .map(|s| 0.1 * (fluid_mass * self.solid_cutoff(s.min_radius) / s.repulsion).sqrt())
             .fold(f64::INFINITY, f64::min))
     }
 }
 
-fn cutoff_of(radius: f64) -> f64 {
-    CUTOFF_SLOPE * radius + CUTOFF_OFFSET
-}
+/// Eq. 20 as a radius rule: r_cut = 1.249 r_S + 0.369.
+const EQ20_CUTOFF: RadiusCutoff = RadiusCutoff { slope: CUTOFF_SLOPE, offset: CUTOFF_OFFSET };
 
 impl PairKernel for SolidFluidKernel {
     type History = ();
@@ -257,12 +299,12 @@ impl PairKernel for SolidFluidKernel {
             (None, Some(s)) => (s, a),
             _ => return None,
         };
-        self.fluids.contains(fluid).then(|| cutoff_of(solid.max_radius))
+        self.fluids.contains(fluid).then(|| self.solid_cutoff(solid.max_radius))
     }
 
     fn radius_cutoff(&self) -> Option<RadiusCutoff> {
-        // Fluid particles have radius 0, so slope · (R_S + 0) + offset is Eq. 20 per grain.
-        Some(RadiusCutoff { slope: CUTOFF_SLOPE, offset: CUTOFF_OFFSET })
+        // Fluid particles have radius 0, so slope · (R_S + 0) + offset is the rule per grain.
+        Some(self.cutoff_rule)
     }
 
     /// 0.1 √(m r_cut / a_SL) for the lightest fluid particle present.
@@ -320,7 +362,7 @@ impl PairKernel for SolidFluidKernel {
     #[inline]
     fn evaluate(&self, pair: &Pair, _: &mut ()) -> PairResult {
         let solid_radius = pair.i.radius.max(pair.j.radius);
-        let cutoff = cutoff_of(solid_radius);
+        let cutoff = self.solid_cutoff(solid_radius);
         let Some(solid) = self
             .solids
             .get(pair.i.species.index())

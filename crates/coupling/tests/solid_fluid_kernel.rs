@@ -46,6 +46,27 @@ proptest! {
     }
 
     #[test]
+    fn a_cutoff_rule_of_the_users_replaces_eq_20(
+        slope in 1.2..1.6f64,
+        offset in 0.0..0.5f64,
+        a in 800.0..1.0e5f64,
+        p in pairs(),
+    ) {
+        let mut k = SolidFluidKernel::new(2, 3.0, 1.0, 4.5).unwrap().with_fluid(Species(0)).unwrap()
+            .with_cutoff_rule(slope, offset).unwrap()
+            .with_solid(Species(1), 2.0, 4.5, Repulsion::Value(a)).unwrap();
+        let domain = Domain::periodic_cube(100.0).unwrap();
+        k.begin_step(&StepContext::new(7, 0.002, 11, &domain));
+        check_pair(&k, &p, &(), &Claims::central())?;
+        let r_s = p.i.radius.max(p.j.radius);
+        prop_assert!((testkit::pair::effective_cutoff(&k, &p).unwrap() - (slope * r_s + offset)).abs() < 1e-12);
+        // The neighbour channel reaches the largest grain's cutoff, the time step the smallest's.
+        prop_assert!((k.channel().cutoff - (slope * 4.5 + offset)).abs() < 1e-12);
+        let dt = 0.1 * ((slope * 2.0 + offset) / a).sqrt();
+        prop_assert!((k.stable_time_step(1.0).unwrap() - dt).abs() < 1e-12 * dt);
+    }
+
+    #[test]
     fn without_noise_the_force_is_the_energy_gradient(a in 800.0..1.0e5f64, p in pairs()) {
         check_pair(&kernel(a, 0.0), &p, &(), &Claims::central_potential())?;
     }
@@ -83,6 +104,9 @@ fn bad_parameters_are_typed_errors() {
     assert!(base.clone().with_solid(Species(5), 2.0, 4.5, Repulsion::RadiusFit).is_err());
     assert!(SolidFluidKernel::new(2, 0.0, 1.0, 4.5).is_err());
     assert!(SolidFluidKernel::new(2, 3.0, 1.0, -1.0).is_err());
+    for (slope, offset) in [(0.9, 0.0), (3.5, 0.0), (f64::NAN, 0.0), (1.3, -0.1), (1.3, 4.0), (1.0, 0.0)] {
+        assert!(base.clone().with_cutoff_rule(slope, offset).is_err(), "cutoff rule {slope} r_S + {offset}");
+    }
     let k = base.with_solid(Species(1), 2.0, 4.5, Repulsion::RadiusFit).unwrap();
     assert!((k.repulsion(Species(1)).unwrap() - fits::min_repulsion_for_radius(4.5).unwrap()).abs() < 1e-9);
 }
