@@ -589,9 +589,16 @@ impl PairKernel for DemKernel {
         (range > 0.0).then_some(range + reach)
     }
 
+    /// R_i + R_j (+ the lookahead within a step); none where every species' grains have one
+    /// radius: the species pair's cutoff is then that distance exactly, and the sweep and the
+    /// list skip the per-pair rule.
     fn radius_cutoff(&self) -> Option<RadiusCutoff> {
+        let monodisperse = (0..self.roles.len()).all(|s| {
+            let (min, max) = self.radius_limits(s);
+            min == max
+        });
         let offset = if self.timing == ContactTiming::WithinStep { self.lookahead } else { 0.0 };
-        Some(RadiusCutoff { slope: 1.0, offset })
+        (!monodisperse).then_some(RadiusCutoff { slope: 1.0, offset })
     }
 
     /// t_c / (min steps per contact) of the shortest contact the particles can make.

@@ -286,7 +286,8 @@ pub fn evaluate_one_by_one<K: PairKernel>(
 pub struct PairField<K: PairKernel> {
     kernel: K,
     name: String,
-    groups: Groups,
+    /// The neighbour channel the field asks for.
+    spec: ChannelSpec,
     range: f64,
     species_count: usize,
     cutoff_squared: Vec<f64>,
@@ -353,13 +354,20 @@ impl<K: PairKernel> PairField<K> {
                 allowed: "> 0 for at least one species pair",
             });
         }
-        // Uniform if every species pair the channel can list (the groups') has one cutoff: the
-        // pairs of other species pairs never reach the kernel.
-        let (rows, partners) = match groups {
-            Groups::Within(set) => (set, set),
-            Groups::Between(first, second) => (first, second),
-        };
-        let listed = |(a, b): (usize, usize)| rows.contains(Species(a as u16)) && partners.contains(Species(b as u16));
+        // Species that do not interact with themselves nor with each other (the fixed grains of
+        // a granular base) are excluded from the list among themselves.
+        let mut excluded = SpeciesSet::default();
+        for a in 0..ns as u16 {
+            if (0..ns as u16).filter(|&b| b == a || excluded.contains(Species(b))).all(|b| {
+                kernel.cutoff(Species(a), Species(b)).is_none() && kernel.cutoff(Species(b), Species(a)).is_none()
+            }) {
+                excluded.insert(Species(a));
+            }
+        }
+        let spec = ChannelSpec { groups, cutoff: range, radius_rule: kernel.radius_cutoff(), excluded };
+        // Uniform if every species pair the channel can list has one cutoff: the pairs of other
+        // species pairs never reach the kernel.
+        let listed = |(a, b): (usize, usize)| spec.lists(Species(a as u16), Species(b as u16));
         let mut listed_cutoffs = (0..ns)
             .flat_map(|a| (0..ns).map(move |b| (a, b)))
             .filter(|&ab| listed(ab))
@@ -369,7 +377,7 @@ impl<K: PairKernel> PairField<K> {
         Ok(Self {
             kernel,
             name: std::any::type_name::<K>().rsplit("::").next().unwrap_or("pair").to_string(),
-            groups,
+            spec,
             range,
             species_count: ns,
             cutoff_squared,
@@ -413,7 +421,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
     }
 
     fn channels(&self) -> Vec<ChannelSpec> {
-        vec![ChannelSpec { groups: self.groups, cutoff: self.range, radius_rule: self.kernel.radius_cutoff() }]
+        vec![self.spec]
     }
 
     fn check(&self, particles: &Particles, ctx: &StepContext<'_>) -> Result<()> {
@@ -474,7 +482,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
             cutoff_squared: &self.cutoff_squared,
             species_count: self.species_count,
             uniform_cutoff_squared: self.uniform_cutoff_squared,
-            radius_rule: self.kernel.radius_cutoff(),
+            radius_rule: self.spec.radius_rule,
             with_torque,
             committed_index: slots.committed_index,
             committed_values: slots.committed_values,

@@ -70,11 +70,12 @@ proptest! {
     #[test]
     fn cell_list_equals_brute_force(ex in 2.0..9.0f64, ey in 2.0..9.0f64, ez in 2.0..9.0f64,
                                     density in 0.5..4.0f64, cutoff in 0.3..1.0f64, closed_z in any::<bool>(),
-                                    groups in groups(), seed in any::<u64>()) {
+                                    groups in groups(), excluded in 0u64..8, seed in any::<u64>()) {
         let domain = domain_of(Vec3::new(ex, ey, ez), closed_z);
         let n = (density * domain.volume()) as usize;
         let p = random_particles(&domain, n, seed);
-        let spec = ChannelSpec { groups, cutoff, radius_rule: None };
+        let spec = ChannelSpec::within(SpeciesSet::ALL, cutoff).excluding(SpeciesSet(excluded));
+        let spec = ChannelSpec { groups, ..spec };
         prop_assert_eq!(cells(&p, &domain, &spec), brute(&p, &domain, &spec));
     }
 
@@ -140,7 +141,7 @@ proptest! {
                                          groups in groups(), seed in any::<u64>()) {
         let domain = domain_of(Vec3::new(ex, ey, ez), closed_z);
         let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
-        let spec = ChannelSpec { groups, cutoff: 0.8, radius_rule: None };
+        let spec = ChannelSpec { groups, ..ChannelSpec::within(SpeciesSet::ALL, 0.8) };
         let mut verlet = VerletList::new(skin).unwrap();
         if !sort {
             verlet = verlet.without_sorting();
@@ -170,10 +171,10 @@ proptest! {
     /// exactly the brute-force pairs.
     #[test]
     fn sorted_particles_partly_outside_the_box_give_the_brute_force_pairs(edge in 3.5..8.0f64, groups in groups(),
-            seed in any::<u64>(), shifted in 0usize..7) {
+            seed in any::<u64>(), shifted in 0usize..7, excluded in 0u64..8) {
         let domain = Domain::periodic_cube(edge).unwrap();
         let mut p = random_particles(&domain, (3.0 * domain.volume()) as usize, seed);
-        let spec = ChannelSpec { groups, cutoff: 1.0, radius_rule: None };
+        let spec = ChannelSpec { groups, ..ChannelSpec::within(SpeciesSet::ALL, 1.0).excluding(SpeciesSet(excluded)) };
         let mut verlet = VerletList::new(0.0).unwrap();
         verlet.add_channel(spec, &domain).unwrap();
         prop_assert!(verlet.update(&mut p, &domain).unwrap().reordered);
@@ -216,7 +217,7 @@ proptest! {
         for x in p.positions_mut().iter_mut().step_by(2) {
             x.x += edge;
         }
-        let spec = ChannelSpec { groups, cutoff: 1.0, radius_rule: None };
+        let spec = ChannelSpec { groups, ..ChannelSpec::within(SpeciesSet::ALL, 1.0) };
         let mut list = PairList::default();
         CellList::new().build(&p, &domain, &spec, spec.cutoff, &mut list);
         check_direct_rows(&list, &p, &domain, spec.cutoff)?;

@@ -86,6 +86,38 @@ fn species_pair_table_sets_strength_and_range() {
     assert_eq!(force_between(1, 1, 0.5), 0.0);
 }
 
+/// Species without any pair among themselves (here 1 and 2, as the frozen grains of a granular
+/// base) are excluded from the field's list among themselves, as LAMMPS's `neigh_modify exclude`
+/// does; species 0 still lists its pairs with both, and the forces are those of the brute force.
+#[test]
+fn species_that_never_interact_among_themselves_are_not_listed_together() {
+    let pair = DpdPair::new(25.0, 0.0, 1.0).unwrap();
+    let mut kernel = DpdKernel::new(3, 0.0).unwrap().with_pair(Species(0), Species(0), pair).unwrap();
+    for s in [1, 2] {
+        kernel = kernel.with_pair(Species(0), Species(s), pair).unwrap();
+    }
+    let field = PairField::new(kernel).unwrap();
+    assert_eq!(field.channels()[0].excluded, SpeciesSet::of(&[Species(1), Species(2)]));
+    let domain = Domain::periodic_cube(6.0).unwrap();
+    let fluid = init::random_fluid(&domain, 3.0, 1.0, 9).unwrap();
+    let mut p = Particles::new(3).unwrap();
+    for (k, x) in fluid.positions().iter().enumerate() {
+        p.push(ParticleInit::new(Species((k % 3) as u16), *x)).unwrap();
+    }
+    let mut verlet = VerletList::new(0.3).unwrap();
+    let id = verlet.add_channel(field.channels()[0], &domain).unwrap();
+    verlet.update(&mut p, &domain).unwrap();
+    let species = p.species();
+    let pairs = verlet.pairs(id).canonical_pairs();
+    assert!(pairs.iter().all(|&(a, b)| species[a as usize] == Species(0) || species[b as usize] == Species(0)));
+    assert!(pairs.iter().any(|&(a, b)| species[a as usize] != species[b as usize]));
+    let (f_v, e_v, _) = evaluate(&mut PairField::new(field.kernel().clone()).unwrap(), &mut p.clone(), &domain, verlet);
+    let (f_b, e_b, _) =
+        evaluate(&mut PairField::new(field.kernel().clone()).unwrap(), &mut p, &domain, BruteForce::new());
+    assert!(f_v.iter().zip(&f_b).all(|(a, b)| (*a - *b).length() <= 1e-12 * (1.0 + b.length())));
+    assert!((e_v - e_b).abs() <= 1e-10 * e_b.abs());
+}
+
 #[test]
 fn cross_group_field_acts_only_between_the_groups() {
     let domain = Domain::periodic_cube(10.0).unwrap();

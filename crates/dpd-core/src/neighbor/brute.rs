@@ -29,7 +29,7 @@ impl BruteForce {
             if spec.in_first(s[i]) {
                 let start = if matches!(spec.groups, Groups::Within(_)) { i + 1 } else { 0 };
                 for j in start..n {
-                    if spec.in_second(s[j]) && domain.minimum_image(x[j] - x[i]).length_squared() < r2 {
+                    if spec.lists(s[i], s[j]) && domain.minimum_image(x[j] - x[i]).length_squared() < r2 {
                         out.push(j as u32);
                     }
                 }

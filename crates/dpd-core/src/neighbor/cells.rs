@@ -644,13 +644,14 @@ impl CellList {
                         )
                     };
                 }
-                if search.filter_partners {
+                let excluded_row = spec.excluded.contains(species[i]);
+                if search.filter_partners || excluded_row {
                     // Branch-free, like the candidates' compaction.
                     let mut kept = row_start;
                     for k in row_start..len {
                         let j = partners[k];
                         partners[kept] = j;
-                        kept += spec.in_second(species[j as usize]) as usize;
+                        kept += spec.lists(species[i], species[j as usize]) as usize;
                     }
                     len = kept;
                 }

@@ -78,22 +78,37 @@ pub struct ChannelSpec {
     /// small grains of a polydisperse set do not list partners out to the largest grains' range.
     /// None: `cutoff` alone.
     pub radius_rule: Option<RadiusCutoff>,
+    /// Pairs whose two species both lie in this set are not listed (they do not interact, as the
+    /// frozen grains of a granular base: LAMMPS's `neigh_modify exclude group A A`).
+    pub excluded: SpeciesSet,
 }
 
 impl ChannelSpec {
     /// Pairs within one group.
     pub fn within(set: SpeciesSet, cutoff: f64) -> Self {
-        Self { groups: Groups::Within(set), cutoff, radius_rule: None }
+        Self { groups: Groups::Within(set), cutoff, radius_rule: None, excluded: SpeciesSet::default() }
     }
 
     /// Pairs between two disjoint groups.
     pub fn between(a: SpeciesSet, b: SpeciesSet, cutoff: f64) -> Self {
-        Self { groups: Groups::Between(a, b), cutoff, radius_rule: None }
+        Self { groups: Groups::Between(a, b), cutoff, radius_rule: None, excluded: SpeciesSet::default() }
     }
 
     /// The same channel with pairs interacting only closer than `rule.distance(a, b)`.
     pub fn with_radius_rule(self, rule: Option<RadiusCutoff>) -> Self {
         Self { radius_rule: rule, ..self }
+    }
+
+    /// The same channel without the pairs whose species both lie in `excluded`.
+    pub fn excluding(self, excluded: SpeciesSet) -> Self {
+        Self { excluded, ..self }
+    }
+
+    /// Whether the channel lists pairs of a row particle of species `a` and a partner of
+    /// species `b` (when close enough).
+    #[inline(always)]
+    pub fn lists(&self, a: Species, b: Species) -> bool {
+        self.in_first(a) && self.in_second(b) && !(self.excluded.contains(a) && self.excluded.contains(b))
     }
 
     /// Checks the cutoff and, for cross-group channels, that the groups are disjoint.
@@ -149,7 +164,9 @@ pub trait Neighbor: Send {
     fn update(&mut self, particles: &mut Particles, domain: &Domain) -> Result<UpdateReport>;
 
     /// The current pairs of a channel. Pairs farther apart than the channel cutoff may be
-    /// included; every pair closer than it (and than its radius rule, if it has one) is.
+    /// included; every pair closer than it (and than its radius rule, if it has one) is, except
+    /// the pairs the channel excludes ([`ChannelSpec::excluded`]), which must not be: a field
+    /// that lists no such pair judges its cutoffs without them.
     fn pairs(&self, channel: ChannelId) -> &PairList;
 
     /// When the last update re-sorted particles: `new_to_old[k]` is the old index of the particle
