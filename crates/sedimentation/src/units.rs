@@ -233,6 +233,15 @@ impl Plan {
             if plan.reynolds > 1.0 {
                 warnings.push(format!("{}: Reynolds number {:.3} > 1 (beyond Stokes flow)", s.name, plan.reynolds));
             }
+            if plan.radius_range.1 > EQ19_VALIDATED_RADIUS && plan.repulsion < LARGE_GRAIN_REPULSION {
+                warnings.push(format!(
+                    "{}: grains up to r_S = {:.2} with a_SL = {:.0}: below {LARGE_GRAIN_REPULSION}, Stokes drag was \
+                     measured within 10 % only up to r_S = {EQ19_VALIDATED_RADIUS} (at r_S = 4 with Eq. 19's 775.8 the \
+                     grain settles 12-15 % too fast; 1,500 brings it to 9 %: docs/validation.md); set \
+                     dpd.solid_repulsion",
+                    s.name, plan.radius_range.1, plan.repulsion
+                ));
+            }
             if plan.peclet < 1.0 {
                 warnings.push(format!(
                     "{}: Peclet number {:.3} < 1 (thermal noise dominates; grains diffuse more than they settle)",
@@ -428,6 +437,13 @@ fn automatic_stiffness(a: &SolidPlan, b: Option<&SolidPlan>, pressure: f64, kt: 
     (effective_mass * v * v / (allowed * allowed)).max(pressure * d_a * d_b / allowed)
 }
 
+/// The largest radius at which Eq. 19's a_SL keeps the measured Stokes drag within 10 %
+/// (r_S = 2 and 3; docs/validation.md, "Solids in the fluid").
+const EQ19_VALIDATED_RADIUS: f64 = 3.0;
+
+/// The a_SL that keeps the measured Stokes drag within 10 % at r_S = 4 (1.091 ± 0.025 at Re 3).
+const LARGE_GRAIN_REPULSION: f64 = 1500.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -439,6 +455,18 @@ mod tests {
 
     fn fluid_pressure(plan: &Plan) -> f64 {
         groot_warren_pressure(plan.fluid.density, plan.fluid.repulsion, plan.fluid.kt)
+    }
+
+    #[test]
+    fn grains_beyond_the_validated_radii_are_warned_of_until_a_sl_is_raised() {
+        let warned = |p: &Plan| p.warnings.iter().filter(|w| w.contains("measured within 10 %")).count();
+        // Table 2's Al grains reach r_S = 4.5 (D_Al 7-9 DPD units); its HDPE stays at 3.
+        let mut table2 = presets::preset("table2").unwrap();
+        assert_eq!(warned(&Plan::new(&table2).unwrap()), 1);
+        table2.dpd.solid_repulsion = RepulsionRule::Value(LARGE_GRAIN_REPULSION);
+        assert_eq!(warned(&Plan::new(&table2).unwrap()), 0);
+        // The default preset's grains stay below r_S = 2.
+        assert_eq!(warned(&plan("default")), 0);
     }
 
     #[test]
