@@ -111,6 +111,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     let o = drag(&setup, viscosity, |done, u| eprintln!("{:.0} %: <U> = {u:.5}", 100.0 * done))?;
+    // The larger of the block estimate and the Brownian one: blocks shorter than the grain's
+    // velocity correlations underestimate the error (StokesOutcome::velocity_err).
+    let err = o.velocity_err.max(o.velocity_err_brownian);
     if args.json {
         let out = serde_json::json!({
             "radius": args.radius, "box": setup.edge, "force": args.force, "density": args.density,
@@ -119,22 +122,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "equilibrate": args.equilibrate,
             "time": args.time,
             "fluid_particles": o.fluid_particles, "seed": args.seed,
-            "velocity": o.velocity, "velocity_err": o.velocity_err, "velocity_stokes": o.velocity_stokes,
-            "hasimoto": o.hasimoto, "ratio": o.ratio, "ratio_err": o.velocity_err / o.velocity_stokes,
+            "velocity": o.velocity, "velocity_err": err, "velocity_err_blocks": o.velocity_err,
+            "velocity_err_brownian": o.velocity_err_brownian, "velocity_stokes": o.velocity_stokes,
+            "hasimoto": o.hasimoto, "ratio": o.ratio, "ratio_err": err / o.velocity_stokes,
             "reynolds": o.reynolds, "viscosity": o.viscosity, "viscosity_err": viscosity_err,
             "closest_fluid_over_radius": o.closest_fluid, "temperature": o.temperature,
         });
         println!("{out}");
     } else {
         println!(
-            "U = {:.5} ± {:.5}, Stokes {:.5} (K = {:.4}, eta = {:.4}): ratio {:.3} ± {:.3}, Re = {:.3}",
+            "U = {:.5} ± {:.5} (blocks ± {:.5}, Brownian ± {:.5}), Stokes {:.5} (K = {:.4}, eta = {:.4}): \
+             ratio {:.3} ± {:.3}, Re = {:.3}",
             o.velocity,
+            err,
             o.velocity_err,
+            o.velocity_err_brownian,
             o.velocity_stokes,
             o.hasimoto,
             o.viscosity,
             o.ratio,
-            o.velocity_err / o.velocity_stokes,
+            err / o.velocity_stokes,
             o.reynolds
         );
         println!(

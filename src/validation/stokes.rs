@@ -96,8 +96,15 @@ impl StokesSetup {
 pub struct StokesOutcome {
     /// Mean velocity of the solid relative to the fluid, along the force.
     pub velocity: f64,
-    /// Its standard error (block averages).
+    /// Its standard error from the spread of block averages (10 blocks by default). Blocks
+    /// shorter than the grain's velocity correlations (its own relaxation M/ζ and the box's
+    /// slowest flow mode, L² / (4π² η/ρ)) are correlated, and this then underestimates it: see
+    /// [`StokesOutcome::velocity_err_brownian`].
     pub velocity_err: f64,
+    /// The standard error a time average over the sampled time T has once T is long against
+    /// every correlation time: √(2 D / T), D = k_BT U / F the grain's diffusion coefficient by
+    /// the Einstein relation (its mobility U / F measured here).
+    pub velocity_err_brownian: f64,
     /// F / (6π η r_S K).
     pub velocity_stokes: f64,
     /// The Hasimoto factor K.
@@ -200,11 +207,14 @@ pub fn drag(
         }
     }
     let estimate = velocity.estimate(setup.blocks.max(2))?;
+    let sampled_time = (samples * every) as f64 * dt;
+    let velocity_err_brownian = (2.0 * setup.kt * (estimate.mean / setup.force).abs() / sampled_time).sqrt();
     let hasimoto = hasimoto_factor(setup.radius, setup.edge);
     let velocity_stokes = setup.force / (6.0 * std::f64::consts::PI * viscosity * setup.radius * hasimoto);
     Ok(StokesOutcome {
         velocity: estimate.mean,
         velocity_err: estimate.error,
+        velocity_err_brownian,
         velocity_stokes,
         hasimoto,
         ratio: estimate.mean / velocity_stokes,
