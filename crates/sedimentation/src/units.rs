@@ -237,7 +237,7 @@ impl Plan {
                 warnings.push(format!(
                     "{}: grains up to r_S = {:.2} with a_SL = {:.0}: below {LARGE_GRAIN_REPULSION}, Stokes drag was \
                      measured within 10 % only up to r_S = {EQ19_VALIDATED_RADIUS} (at r_S = 4 with Eq. 19's 775.8 the \
-                     grain settles 12-15 % too fast; 1,500 brings it to 9 %: docs/validation.md); set \
+                     grain settled 12-15 ± 5 % too fast, with 1,500 9 ± 7 %: docs/validation.md); set \
                      dpd.solid_repulsion",
                     s.name, plan.radius_range.1, plan.repulsion
                 ));
@@ -441,7 +441,7 @@ fn automatic_stiffness(a: &SolidPlan, b: Option<&SolidPlan>, pressure: f64, kt: 
 /// (r_S = 2 and 3; docs/validation.md, "Solids in the fluid").
 const EQ19_VALIDATED_RADIUS: f64 = 3.0;
 
-/// The a_SL that keeps the measured Stokes drag within 10 % at r_S = 4 (1.091 ± 0.025 at Re 3).
+/// The a_SL that kept the measured Stokes drag within 10 % at r_S = 4 (1.09 ± 0.07 at Re 3).
 const LARGE_GRAIN_REPULSION: f64 = 1500.0;
 
 #[cfg(test)]
