@@ -71,11 +71,10 @@ struct Args {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let cutoff_rule = args.cutoff_rule.as_deref().map(|v| RadiusCutoff { slope: v[0], offset: v[1] });
-    let mut defaults = StokesSetup::new(args.radius);
-    if let Some(rule) = cutoff_rule {
-        defaults.edge = (6.0 * rule.distance(args.radius, 0.0)).ceil();
-    }
+    let defaults = match args.cutoff_rule.as_deref() {
+        Some(&[slope, offset]) => StokesSetup::new(args.radius).with_cutoff_rule(RadiusCutoff { slope, offset }),
+        _ => StokesSetup::new(args.radius),
+    };
     let repulsion = match (args.repulsion, args.radius_fit) {
         (Some(a), _) => Repulsion::Value(a),
         (None, true) => Repulsion::RadiusFit,
@@ -87,7 +86,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         density: args.density,
         fluid_repulsion: args.a_fluid,
         repulsion,
-        cutoff_rule,
         dt: args.dt,
         inner_steps: args.inner_steps,
         equilibrate_time: args.equilibrate,

@@ -69,7 +69,7 @@ impl StokesSetup {
     /// r_S = `radius` in a cube 6 r_cut (Eq. 20) wide, water (a_LL = 25) at ρ = 3, γ = 4.5, k_BT = 1,
     /// a_SL from Eq. 19, an aluminium-like solid (2.7), and a force of 2.
     pub fn new(radius: f64) -> Self {
-        let r_cut = 1.249 * radius + 0.369;
+        let r_cut = fits::CUTOFF_SLOPE * radius + fits::CUTOFF_OFFSET;
         Self {
             radius,
             edge: (6.0 * r_cut).ceil(),
@@ -88,6 +88,19 @@ impl StokesSetup {
             blocks: 10,
             seed: 1,
         }
+    }
+
+    /// The same setup with the solid-fluid cutoff `rule` in place of Eq. 20, in a cube 6 of its
+    /// r_cut wide (rounded up).
+    pub fn with_cutoff_rule(self, rule: RadiusCutoff) -> Self {
+        Self { cutoff_rule: Some(rule), edge: (6.0 * rule.distance(self.radius, 0.0)).ceil(), ..self }
+    }
+
+    /// r_cut of the grain: the setup's rule, or Eq. 20 (the radius checked against the fits'
+    /// range either way).
+    pub fn cutoff(&self) -> Result<f64, ExperimentError> {
+        let eq20 = fits::cutoff(require_positive("solid radius r_S", self.radius)?)?;
+        Ok(self.cutoff_rule.map_or(eq20, |rule| rule.distance(self.radius, 0.0)))
     }
 }
 
@@ -133,15 +146,13 @@ pub struct StokesOutcome {
 /// The measurement as a simulation: the fluid with the solid at the box centre and no fluid
 /// inside its cutoff, and the a_SL used.
 pub fn simulation(setup: &StokesSetup) -> Result<(Simulation, f64), ExperimentError> {
-    let radius = require_positive("solid radius r_S", setup.radius)?;
-    fits::cutoff(radius)?;
+    let (radius, r_cut) = (setup.radius, setup.cutoff()?);
     let kernel =
         SolidFluidKernel::new(2, setup.density, setup.kt, setup.gamma)?.with_fluid(FLUID)?.allow_below_minimum();
     let kernel = match setup.cutoff_rule {
         Some(rule) => kernel.with_cutoff_rule(rule.slope, rule.offset)?,
         None => kernel,
     };
-    let r_cut = kernel.solid_cutoff(radius);
     let domain = Domain::periodic_cube(setup.edge)?;
     let fluid = init::random_fluid(&domain, setup.density, setup.kt, setup.seed)?;
     let centre = domain.lo() + 0.5 * domain.lengths();
@@ -225,8 +236,6 @@ pub fn drag(
         fluid_particles: sim.particles().len() - 1,
         closest_fluid: closest / setup.radius,
         temperature: temperature / samples as f64,
-        cutoff: setup
-            .cutoff_rule
-            .map_or_else(|| fits::cutoff(setup.radius), |rule| Ok(rule.distance(setup.radius, 0.0)))?,
+        cutoff: setup.cutoff()?,
     })
 }
