@@ -27,6 +27,11 @@ pub enum Boundary {
 /// Axis names used in messages.
 pub const AXIS_NAMES: [char; 3] = ['x', 'y', 'z'];
 
+/// 1.5 · 2⁵²: adding and subtracting it rounds a double of magnitude below 2⁵¹ to the nearest
+/// integer (ties to even) under the default rounding mode, without a branch or a call (baseline
+/// x86-64 has no rounding instruction): [`Domain::minimum_image`]'s count of periods.
+pub(crate) const IMAGE_ROUNDING: f64 = 6_755_399_441_055_744.0;
+
 /// An axis-aligned simulation box.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Domain {
@@ -117,12 +122,14 @@ impl Domain {
     /// against ±L/2 gives wherever the two agree, i.e. everywhere but at |d| = L/2 itself.
     #[inline(always)]
     pub fn minimum_image(&self, d: Vec3) -> Vec3 {
-        // 1.5 · 2⁵²: adding and subtracting it rounds a double of magnitude below 2⁵¹ to the
-        // nearest integer (ties to even) under the default rounding mode, without a branch or a
-        // call (baseline x86-64 has no rounding instruction).
-        const ROUND: f64 = 6_755_399_441_055_744.0;
-        let periods = (d * self.inverse_period + Vec3::splat(ROUND)) - Vec3::splat(ROUND);
+        let periods = (d * self.inverse_period + Vec3::splat(IMAGE_ROUNDING)) - Vec3::splat(IMAGE_ROUNDING);
         d - periods * self.period
+    }
+
+    /// The edge per axis (0 on closed axes) and its inverse (0 on closed axes): the two vectors
+    /// [`Domain::minimum_image`] computes with, for code that images in lanes.
+    pub(crate) fn image_periods(&self) -> (Vec3, Vec3) {
+        (self.period, self.inverse_period)
     }
 
     /// Maps a position into the primary box along periodic axes (closed axes unchanged).

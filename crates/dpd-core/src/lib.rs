@@ -28,11 +28,13 @@ pub mod error;
 pub mod force;
 pub mod history;
 pub mod init;
+mod lanes;
 pub mod neighbor;
 pub mod noise;
 pub mod pair;
 pub mod particles;
 mod phase;
+mod reach_filter;
 mod sweep;
 pub mod wall;
 

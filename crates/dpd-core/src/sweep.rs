@@ -6,14 +6,16 @@
 //! row and evaluates each interacting pair inline ([`Sweep::interact`]), the row's reaction
 //! summed in registers. For kernels with history (DEM: most listed pairs of a granular bed do not
 //! touch, and a grain lists three or four partners) the scan runs over the block's slots, not its
-//! rows, and only collects the pairs within reach, without a branch; they are evaluated out of
-//! line in batches, so the scan's loop makes no call and runs with its values in registers.
+//! rows: a filter finds the slots within reach without a branch, four at a time where the CPU has
+//! AVX2 ([`crate::reach_filter`]), and their pairs are evaluated out of line in batches, so the
+//! scan's loop makes no call and runs with its values in registers.
 
 use crate::batch::{BatchResults, PairBatch, BATCH_CAPACITY};
 use crate::history::NONE;
 use crate::neighbor::PairList;
 use crate::pair::{evaluate_oriented, Pair, PairKernel, PairResult, RadiusCutoff, Site};
 use crate::particles::ParticleView;
+use crate::reach_filter;
 use crate::{Domain, Vec3};
 
 /// A slice several threads write into at disjoint indices.
@@ -302,11 +304,12 @@ impl<K: PairKernel> Sweep<'_, K> {
     }
 
     /// [`Sweep::block_with`] for kernels with history: a scan over the block's slots rather than
-    /// its rows, which keeps every candidate in the pending batch without a branch. Contact
-    /// lists have short rows (a grain has three or four listed neighbours) and few contacts among
-    /// them, so a loop per row would mispredict at the end of nearly every row and at most
-    /// contact tests. The row of each slot comes from a scratch array filled for
-    /// [`FLAT_SLOTS`] slots at a time.
+    /// its rows. Contact lists have short rows (a grain has three or four listed neighbours) and
+    /// few contacts among them, so a loop per row would mispredict at the end of nearly every
+    /// row and at most contact tests. The row of each slot comes from a scratch array filled for
+    /// [`FLAT_SLOTS`] slots at a time; a filter notes which of those slots hold a pair within
+    /// reach, without a branch (four slots at a time with AVX2 where every pair has the same
+    /// cutoff), and only those pairs are imaged again and queued for the pending batch.
     ///
     /// # Safety
     /// As [`Sweep::block`].
@@ -333,6 +336,9 @@ impl<K: PairKernel> Sweep<'_, K> {
         let mut sums = Sums::default();
         let mut pending = Pending::<K::History>::default();
         let mut row_of = [0u32; FLAT_SLOTS + ROW_FILL];
+        let mut within = [0u32; FLAT_SLOTS];
+        #[cfg(target_arch = "x86_64")]
+        let vector_filter = reach_filter::available();
         // The pending candidates (kept out of `pending` between batches, in a register).
         let mut len = 0;
         // The row holding slot `start`, or an empty row before it.
@@ -355,23 +361,48 @@ impl<K: PairKernel> Sweep<'_, K> {
                 }
                 t = stop;
             }
-            let range = start..end;
-            for (slot, (&j, &row)) in range.clone().zip(partners[range].iter().zip(&row_of)) {
+            // The window's slots within reach (their offsets from `start`), found four at a time
+            // where the CPU can, the rest one by one, without a branch.
+            let (window, rows_of_window) = (&partners[start..end], &row_of[..end - start]);
+            let (mut filtered, mut kept) = (0, 0);
+            #[cfg(target_arch = "x86_64")]
+            if UNIFORM && vector_filter {
+                // SAFETY: the CPU has AVX2 (`vector_filter`); the list was built for these
+                // particles (the sweep's contract), so every row and partner indexes them.
+                (filtered, kept) = unsafe {
+                    reach_filter::within_reach_in_fours::<RADIUS_RULE>(
+                        positions,
+                        radii,
+                        rows_of_window,
+                        window,
+                        &domain,
+                        uniform,
+                        rule,
+                        &mut within,
+                    )
+                };
+            }
+            for (offset, (&j, &row)) in window.iter().zip(rows_of_window).enumerate().skip(filtered) {
                 let (i, j) = (row as usize, j as usize);
-                // Every separation imaged: for a pair closer than half a period that is the
-                // separation itself, bit for bit.
-                let r = domain.minimum_image(positions[i] - positions[j]);
-                let r2 = r.length_squared();
+                let r2 = domain.minimum_image(positions[i] - positions[j]).length_squared();
                 let mut c2 =
                     if UNIFORM { uniform } else { self.cutoff_squared[species[i].index() * ns + species[j].index()] };
                 if RADIUS_RULE {
                     c2 = rule.cap_squared(c2, radii[i], radii[j]);
                 }
-                // Written for every listed pair, kept only when within reach (no branch).
-                pending.items[len % BATCH_CAPACITY] = Candidate { j, slot, r, r2, i };
-                len += usize::from(r2 < c2);
-                // What the batch's evaluation reads and writes of j, asked for now (for every
-                // listed pair, for the same reason): it arrives while the scan goes on.
+                within[kept] = offset as u32;
+                kept += usize::from(r2 < c2);
+            }
+            for &offset in &within[..kept] {
+                let offset = offset as usize;
+                let (slot, i, j) = (start + offset, row_of[offset] as usize, partners[start + offset] as usize);
+                // Every separation imaged: for a pair closer than half a period that is the
+                // separation itself, bit for bit.
+                let r = domain.minimum_image(positions[i] - positions[j]);
+                pending.items[len] = Candidate { j, slot, r, r2: r.length_squared(), i };
+                len += 1;
+                // What the batch's evaluation reads and writes of j, asked for now: it arrives
+                // while the scan goes on.
                 prefetch(p.velocities.as_ptr().wrapping_add(j));
                 prefetch(p.angular_velocities.as_ptr().wrapping_add(j));
                 prefetch(self.forces.address(j));

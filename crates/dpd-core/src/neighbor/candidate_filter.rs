@@ -6,40 +6,17 @@
 //! each squared distance with the same operations in the same order, (dx² + dy²) + dz² without
 //! fused multiply-adds, so the kept set is bitwise the scalar one (a test compares them).
 
-/// Whether this CPU runs [`within_radius_in_fours`] (x86-64 with AVX2; checked once and cached
-/// by the standard library).
-pub(super) fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    return std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt");
-    #[cfg(not(target_arch = "x86_64"))]
-    return false;
-}
+/// Whether this CPU runs [`within_radius_in_fours`].
+pub(super) use crate::lanes::avx2_available as available;
 
 #[cfg(target_arch = "x86_64")]
 pub(super) use avx2::within_radius_in_fours;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
+    use crate::lanes::PACKED;
     use crate::Vec3;
     use std::arch::x86_64::*;
-
-    /// For each 4-bit mask of kept candidates, the offsets of the kept ones, packed to the front.
-    const PACKED: [[u32; 4]; 16] = {
-        let mut table = [[0u32; 4]; 16];
-        let mut mask = 0;
-        while mask < 16 {
-            let (mut k, mut bit) = (0, 0);
-            while bit < 4 {
-                if mask & (1 << bit) != 0 {
-                    table[mask][k] = bit as u32;
-                    k += 1;
-                }
-                bit += 1;
-            }
-            mask += 1;
-        }
-        table
-    };
 
     /// Filters the first `count` of `positions` (storage indices `first`, `first` + 1, …) in
     /// groups of four against `origin`: writes the indices of those with |x − origin|² <
