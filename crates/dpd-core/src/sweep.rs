@@ -405,8 +405,16 @@ impl<K: PairKernel> Sweep<'_, K> {
                 // while the scan goes on.
                 prefetch(p.velocities.as_ptr().wrapping_add(j));
                 prefetch(p.angular_velocities.as_ptr().wrapping_add(j));
+                prefetch(p.masses.as_ptr().wrapping_add(j));
+                prefetch(p.radii.as_ptr().wrapping_add(j));
+                prefetch(p.ids.as_ptr().wrapping_add(j));
                 prefetch(self.forces.address(j));
                 prefetch(self.torques.address(j));
+                if let Some(&index) = self.committed_index.get(slot) {
+                    // The pair's state of the last step (an address past the end for NONE: a
+                    // prefetch never faults).
+                    prefetch(committed.as_ptr().wrapping_add(index as usize));
+                }
                 if len == BATCH_CAPACITY {
                     pending.len = len;
                     // SAFETY: forwarded from the caller.
