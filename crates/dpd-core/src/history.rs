@@ -62,27 +62,22 @@ fn key(a: u32, b: u32) -> u64 {
     ((a.min(b) as u64) << 32) | a.max(b) as u64
 }
 
-/// No state in this slot (no contact).
-pub(crate) const NONE: u32 = u32::MAX;
+/// The contacts of one block of rows of a pair list: (slot, state) in slot order.
+pub(crate) type BlockContacts<H> = Vec<(u32, H)>;
 
 /// Per-slot history of one pair list, re-keyed through stable ids whenever the list is rebuilt.
 ///
 /// Only live states are stored: each block of rows of the list ([`PairList::BLOCK`]) keeps the
-/// states of its slots in contact densely, in slot order, and every slot holds the position of
-/// its state in its block's array (or [`NONE`]). A pair out of contact thus costs four bytes
-/// read and written in sequence, and a contact's state is read and written in sequence too,
-/// where a full per-slot array would be touched at scattered places (most listed pairs of a
-/// granular bed do not touch).
+/// states of its slots in contact densely, in slot order, each with its slot. An evaluation
+/// walks them in step with its own walk over the block's slots, so a pair out of contact costs
+/// nothing here and a contact's state is read and written in sequence, where a per-slot array
+/// would be touched at every listed pair (most listed pairs of a granular bed do not touch).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PairHistory<H> {
-    committed_index: Vec<u32>,
-    current_index: Vec<u32>,
-    committed_values: Vec<Vec<H>>,
-    current_values: Vec<Vec<H>>,
+    committed: Vec<BlockContacts<H>>,
+    current: Vec<BlockContacts<H>>,
     /// The step the current values belong to.
     step: Option<u64>,
-    /// First slot of each block of the list the slots are aligned with, and the slot count.
-    block_starts: Vec<usize>,
     /// (min id, max id) of every slot of the list the slots are aligned with.
     keys: Vec<u64>,
     stamp: u64,
@@ -101,18 +96,16 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
             return;
         }
         if self.step.is_some_and(|s| s != step) {
-            std::mem::swap(&mut self.committed_index, &mut self.current_index);
-            std::mem::swap(&mut self.committed_values, &mut self.current_values);
+            std::mem::swap(&mut self.committed, &mut self.current);
         }
         self.step = Some(step);
         let rebuilt = list.stamp() != self.stamp || self.restored.is_some();
         if rebuilt {
             self.realign(list, ids);
         }
-        let (slots, blocks) = (self.keys.len(), self.block_starts.len().saturating_sub(1));
-        self.current_index.resize(slots, NONE);
-        self.current_values.resize_with(blocks, Vec::new);
-        self.current_values.iter_mut().for_each(Vec::clear);
+        let blocks = self.committed.len();
+        self.current.resize_with(blocks, Vec::new);
+        self.current.iter_mut().for_each(Vec::clear);
     }
 
     /// Aligns the committed states with the slots of the rebuilt `list`.
@@ -146,27 +139,19 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         let n = list.particle_count();
         let blocks = n.div_ceil(PairList::BLOCK);
         self.keys.clear();
-        self.block_starts.clear();
-        self.committed_index.clear();
-        self.committed_values.resize_with(blocks, Vec::new);
-        for (b, values) in self.committed_values.iter_mut().enumerate() {
-            values.clear();
-            self.block_starts.push(self.keys.len());
+        self.committed.resize_with(blocks, Vec::new);
+        for (b, contacts) in self.committed.iter_mut().enumerate() {
+            contacts.clear();
             for i in b * PairList::BLOCK..((b + 1) * PairList::BLOCK).min(n) {
                 for &j in &list.partners()[list.row(i)] {
                     let k = key(ids[i], ids[j as usize]);
+                    if let Ok(pos) = find(k) {
+                        contacts.push((self.keys.len() as u32, active[pos].1));
+                    }
                     self.keys.push(k);
-                    self.committed_index.push(match find(k) {
-                        Ok(pos) => {
-                            values.push(active[pos].1);
-                            values.len() as u32 - 1
-                        }
-                        Err(_) => NONE,
-                    });
                 }
             }
         }
-        self.block_starts.push(self.keys.len());
         self.stamp = list.stamp();
         self.scratch = active;
         self.first_of_id = first_of_id;
@@ -174,22 +159,12 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
 
     /// The (key, value) of every committed contact.
     fn committed_entries(&self) -> impl Iterator<Item = (u64, H)> + '_ {
-        self.block_starts.windows(2).zip(&self.committed_values).flat_map(move |(range, values)| {
-            (range[0]..range[1]).filter_map(move |slot| {
-                let k = *self.committed_index.get(slot)?;
-                (k != NONE).then(|| (self.keys[slot], values[k as usize]))
-            })
-        })
+        self.committed.iter().flatten().map(|&(slot, state)| (self.keys[slot as usize], state))
     }
 
     /// The committed states (read) and the current ones (written), per slot and per block.
     pub(crate) fn slots(&mut self) -> Slots<'_, H> {
-        Slots {
-            committed_index: &self.committed_index,
-            committed_values: &self.committed_values,
-            current_index: &mut self.current_index,
-            current_values: &mut self.current_values,
-        }
+        Slots { committed: &self.committed, current: &mut self.current }
     }
 
     /// The stored contacts as committed before the evaluation of step `step` (returned), sorted.
@@ -210,21 +185,18 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         self.restored = Some(entries.iter().map(|e| (key(e.low, e.high), e.state)).collect());
         self.step = Some(step);
         self.keys.clear();
-        self.block_starts.clear();
-        self.committed_index.clear();
-        self.current_index.clear();
+        self.committed.clear();
+        self.current.clear();
     }
 }
 
-/// The history slots of one evaluation (see [`PairHistory::slots`]): slot `s` of a row in block
-/// `b` has the committed state `committed_values[b][committed_index[s]]` unless its index is
-/// [`NONE`]; the evaluation pushes each slot's new state (when not default) onto
-/// `current_values[b]` and sets `current_index[s]` to its position, or to [`NONE`].
+/// The history of one evaluation (see [`PairHistory::slots`]): slot `s` of a row in block `b`
+/// has the committed state paired with `s` in `committed[b]`, if any (else none: the default);
+/// the evaluation pushes each slot's new state (when not default) with its slot onto
+/// `current[b]`, in slot order.
 pub(crate) struct Slots<'a, H> {
-    pub(crate) committed_index: &'a [u32],
-    pub(crate) committed_values: &'a [Vec<H>],
-    pub(crate) current_index: &'a mut [u32],
-    pub(crate) current_values: &'a mut [Vec<H>],
+    pub(crate) committed: &'a [BlockContacts<H>],
+    pub(crate) current: &'a mut [BlockContacts<H>],
 }
 
 fn entry<H>(k: u64, state: H) -> HistoryEntry<H> {

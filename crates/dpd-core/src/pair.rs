@@ -470,10 +470,7 @@ impl<K: PairKernel> ForceField for PairField<K> {
         self.block_sums.resize(n.div_ceil(crate::PairList::BLOCK), [0.0; 2]);
         let slots = self.history.slots();
         // The history's arrays cover the list (the history was just aligned to it).
-        assert!(
-            !Sweep::<K>::STATEFUL
-                || (slots.current_index.len() >= list.len() && slots.current_values.len() >= self.block_sums.len())
-        );
+        assert!(!Sweep::<K>::STATEFUL || slots.current.len() >= self.block_sums.len());
         let sweep = Sweep {
             kernel: &self.kernel,
             particles: p,
@@ -484,12 +481,10 @@ impl<K: PairKernel> ForceField for PairField<K> {
             uniform_cutoff_squared: self.uniform_cutoff_squared,
             radius_rule: self.spec.radius_rule,
             with_torque,
-            committed_index: slots.committed_index,
-            committed_values: slots.committed_values,
+            committed: slots.committed,
             forces: DisjointWrites::new(&mut out.force[..n]),
             torques: DisjointWrites::new(out.torque),
-            current_index: DisjointWrites::new(slots.current_index),
-            current_values: DisjointWrites::new(slots.current_values),
+            current: DisjointWrites::new(slots.current),
         };
         let sums = DisjointWrites::new(&mut self.block_sums);
         // SAFETY: the blocks of one phase share no particle (the list's schedule), and each

@@ -11,7 +11,7 @@
 //! scan's loop makes no call and runs with its values in registers.
 
 use crate::batch::{BatchResults, PairBatch, BATCH_CAPACITY};
-use crate::history::NONE;
+use crate::history::BlockContacts;
 use crate::neighbor::PairList;
 use crate::pair::{evaluate_oriented, Pair, PairKernel, PairResult, RadiusCutoff, Site};
 use crate::particles::ParticleView;
@@ -39,21 +39,6 @@ impl<T> DisjointWrites<T> {
         self.ptr.wrapping_add(k)
     }
 
-    /// Sets elements `range` to `value`.
-    ///
-    /// # Safety
-    /// `range` must lie within the slice (checked only in debug builds), and no other thread may
-    /// access those indices while this runs.
-    #[inline(always)]
-    pub(crate) unsafe fn fill(&self, range: std::ops::Range<usize>, value: T)
-    where
-        T: Copy,
-    {
-        debug_assert!(range.start <= range.end && range.end <= self.len);
-        // SAFETY: in bounds and exclusive (the caller's contract).
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }.fill(value);
-    }
-
     /// Applies `change` to element `k`.
     ///
     /// # Safety
@@ -72,7 +57,7 @@ impl<T> DisjointWrites<T> {
 /// Its writes are bound-checked only in debug builds: whoever builds it ([`crate::PairField`])
 /// must ensure that `forces` (and `torques`, when `with_torque`) hold an entry per particle of
 /// `particles`, that the list was built for those particles, and, for kernels with history, that
-/// `current_index` holds an entry per slot of the list and `current_values` one per block.
+/// `current` holds an entry per block.
 pub(crate) struct Sweep<'a, K: PairKernel> {
     pub(crate) kernel: &'a K,
     pub(crate) particles: &'a ParticleView<'a>,
@@ -86,13 +71,12 @@ pub(crate) struct Sweep<'a, K: PairKernel> {
     pub(crate) radius_rule: Option<RadiusCutoff>,
     /// Whether torques are accumulated (a kernel that is not central, particles that rotate).
     pub(crate) with_torque: bool,
-    /// Committed history: per slot the position of its state in its block's array, or NONE.
-    pub(crate) committed_index: &'a [u32],
-    pub(crate) committed_values: &'a [Vec<K::History>],
+    /// Committed history: per block its contacts as (slot, state), in slot order.
+    pub(crate) committed: &'a [BlockContacts<K::History>],
     pub(crate) forces: DisjointWrites<Vec3>,
     pub(crate) torques: DisjointWrites<Vec3>,
-    pub(crate) current_index: DisjointWrites<u32>,
-    pub(crate) current_values: DisjointWrites<Vec<K::History>>,
+    /// The current step's contacts, per block, as `committed`.
+    pub(crate) current: DisjointWrites<BlockContacts<K::History>>,
 }
 
 // SAFETY: the raw writers are only used at disjoint indices (see `Sweep::block`); the rest is
@@ -164,6 +148,9 @@ struct Pending<H> {
     /// its pairs evaluated so far: added to the particle when a later row's pair comes, or at
     /// the end of the block.
     carried: (usize, Vec3, Vec3),
+    /// The position in the block's committed contacts of the first not yet passed (they come
+    /// in slot order, as the candidates do).
+    cursor: usize,
     /// The candidates' pairs, histories and results when evaluated.
     batch: PairBatch,
     states: [H; BATCH_CAPACITY],
@@ -177,6 +164,7 @@ impl<H: Copy + Default> Default for Pending<H> {
             items: [none; BATCH_CAPACITY],
             len: 0,
             carried: (NO_ROW, Vec3::ZERO, Vec3::ZERO),
+            cursor: 0,
             batch: PairBatch::new(),
             states: [H::default(); BATCH_CAPACITY],
             results: BatchResults::default(),
@@ -321,7 +309,7 @@ impl<K: PairKernel> Sweep<'_, K> {
         if rows.is_empty() {
             return [0.0; 2];
         }
-        let committed = self.committed_values.get(block).map_or(&[][..], Vec::as_slice);
+        let committed = self.committed.get(block).map_or(&[][..], Vec::as_slice);
         let (partners, positions, species, radii) = (self.list.partners(), p.positions, p.species, p.radii);
         // Local copies, as in block_with.
         let domain = self.domain.clone();
@@ -329,13 +317,10 @@ impl<K: PairKernel> Sweep<'_, K> {
         let rule = self.radius_rule.unwrap_or(RadiusCutoff { slope: 0.0, offset: 0.0 });
         let ns = self.species_count;
         let slots = self.list.row(rows.start).start..self.list.row(rows.end - 1).end;
-        // No slot holds a state until its pair is evaluated (which sets the slot's own), so the
-        // scan writes nothing for the pairs out of reach.
-        // SAFETY: the slots are those of this block's rows.
-        unsafe { self.current_index.fill(slots.clone(), NONE) };
         let mut sums = Sums::default();
         let mut pending = Pending::<K::History>::default();
         let mut row_of = [0u32; FLAT_SLOTS + ROW_FILL];
+        let mut kept_in_block = 0;
         let mut within = [0u32; FLAT_SLOTS];
         #[cfg(target_arch = "x86_64")]
         let vector_filter = reach_filter::available();
@@ -410,11 +395,10 @@ impl<K: PairKernel> Sweep<'_, K> {
                 prefetch(p.ids.as_ptr().wrapping_add(j));
                 prefetch(self.forces.address(j));
                 prefetch(self.torques.address(j));
-                if let Some(&index) = self.committed_index.get(slot) {
-                    // The pair's state of the last step (an address past the end for NONE: a
-                    // prefetch never faults).
-                    prefetch(committed.as_ptr().wrapping_add(index as usize));
-                }
+                // The pair's committed state, if any, is about as far into the block's contacts
+                // as this pair is into the pairs kept (most contacts last from step to step).
+                prefetch(committed.as_ptr().wrapping_add(kept_in_block));
+                kept_in_block += 1;
                 if len == BATCH_CAPACITY {
                     pending.len = len;
                     // SAFETY: forwarded from the caller.
@@ -464,7 +448,7 @@ impl<K: PairKernel> Sweep<'_, K> {
         &self,
         kernel: &K,
         p: &ParticleView<'_>,
-        committed: &[K::History],
+        committed: &[(u32, K::History)],
         pending: &mut Pending<K::History>,
         sums: &mut Sums,
     ) {
@@ -481,8 +465,12 @@ impl<K: PairKernel> Sweep<'_, K> {
             }
             let site = Site::with_spin(p, j, !K::CENTRAL);
             batch.push_parts(r, r2.sqrt(), origin.velocity - p.velocities[j], &origin.site, &site);
-            *state = match self.committed_index.get(slot) {
-                Some(&index) if index != NONE => committed[index as usize],
+            // The committed contacts come in slot order, as the candidates do.
+            while committed.get(pending.cursor).is_some_and(|&(s, _)| (s as usize) < slot) {
+                pending.cursor += 1;
+            }
+            *state = match committed.get(pending.cursor) {
+                Some(&(s, value)) if s as usize == slot => value,
                 _ => K::History::default(),
             };
         }
@@ -502,15 +490,10 @@ impl<K: PairKernel> Sweep<'_, K> {
             // SAFETY: forwarded from the caller.
             unsafe {
                 self.scatter(j, &pending.results.get(k), sums);
-                let mut index = NONE;
                 let state = pending.states[k];
                 if state != K::History::default() {
-                    self.current_values.update(i / PairList::BLOCK, |values| {
-                        index = values.len() as u32;
-                        values.push(state);
-                    });
+                    self.current.update(i / PairList::BLOCK, |contacts| contacts.push((slot as u32, state)));
                 }
-                self.current_index.update(slot, |i| *i = index);
             }
             (force, torque) = (sums.force, sums.torque);
         }
