@@ -1,15 +1,16 @@
-//! The contact law over a batch of pairs, four at a time in the lanes of AVX registers where
-//! the CPU has AVX2 (checked at run time), one by one elsewhere: the batch's arrays are loaded
-//! four pairs at a time, resolved by the one law of [`crate::contact`], and stored back, so
-//! every pair gets bitwise what [`DemKernel::contact`] gives it alone.
+//! The contact law over a batch of pairs, eight at a time in the lanes of AVX-512 registers
+//! where the CPU has AVX-512F, four at a time in AVX registers where it has AVX2 (checked at run
+//! time), one by one elsewhere: the batch's arrays are loaded a lane group at a time, resolved by
+//! the one law of [`crate::contact`], and stored back, so every pair gets bitwise what
+//! [`DemKernel::contact`] gives it alone.
 
 use dpd_core::{BatchResults, PairBatch};
 
 use crate::{ContactHistory, DemKernel};
 
 /// Evaluates the pairs of `batch` with `histories` into `results`, as
-/// [`dpd_core::evaluate_oriented`] with the kernel's `evaluate` would: in lanes where the CPU
-/// has AVX2, else one by one.
+/// [`dpd_core::evaluate_oriented`] with the kernel's `evaluate` would: in the widest lanes the
+/// CPU and the kernel's [`LaneWidth`] allow, else one by one.
 pub(crate) fn evaluate(
     kernel: &DemKernel,
     batch: &PairBatch,
@@ -17,29 +18,63 @@ pub(crate) fn evaluate(
     results: &mut BatchResults,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2.
-        return unsafe { avx2::evaluate(kernel, batch, histories, results) };
+    {
+        use crate::LaneWidth;
+        let width = kernel.lane_width();
+        if width == LaneWidth::Widest && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F.
+            return unsafe { x86::evaluate_avx512(kernel, batch, histories, results) };
+        }
+        if width != LaneWidth::One && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { x86::evaluate_avx2(kernel, batch, histories, results) };
+        }
     }
     dpd_core::evaluate_one_by_one(kernel, batch, histories, results);
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+mod x86 {
     use dpd_core::{BatchResults, PairBatch, Vec3, BATCH_CAPACITY};
 
     use crate::contact::{resolve, Coefficients, ContactInput, Memory};
-    use crate::lanes::{F64x4, Real, LANES, V3};
+    use crate::lanes::{F64x4, F64x8, Lanes, MAX_LANES, V3};
     use crate::{ContactHistory, DemKernel};
 
-    const _: () = assert!(BATCH_CAPACITY % LANES == 0, "a batch is a whole number of lane groups");
+    const _: () = assert!(BATCH_CAPACITY.is_multiple_of(MAX_LANES), "a batch is a whole number of lane groups");
 
     /// [`super::evaluate`] four pairs at a time.
     ///
     /// # Safety
     /// The CPU supports AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn evaluate(
+    pub(super) unsafe fn evaluate_avx2(
+        kernel: &DemKernel,
+        batch: &PairBatch,
+        histories: &mut [ContactHistory],
+        results: &mut BatchResults,
+    ) {
+        evaluate_in::<F64x4>(kernel, batch, histories, results);
+    }
+
+    /// [`super::evaluate`] eight pairs at a time.
+    ///
+    /// # Safety
+    /// The CPU supports AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn evaluate_avx512(
+        kernel: &DemKernel,
+        batch: &PairBatch,
+        histories: &mut [ContactHistory],
+        results: &mut BatchResults,
+    ) {
+        evaluate_in::<F64x8>(kernel, batch, histories, results);
+    }
+
+    /// [`super::evaluate`] in lanes of `L`, inlined into the callers compiled for its
+    /// instructions.
+    #[inline(always)]
+    fn evaluate_in<L: Lanes>(
         kernel: &DemKernel,
         batch: &PairBatch,
         histories: &mut [ContactHistory],
@@ -47,19 +82,18 @@ mod avx2 {
     ) {
         let count = batch.len().min(histories.len());
         let rule = kernel.step_rule();
-        for start in (0..count).step_by(LANES) {
-            let used = (count - start).min(LANES);
-            let lanes = |a: &[f64; BATCH_CAPACITY]| F64x4::load(a, start);
+        for start in (0..count).step_by(L::LANES) {
+            let used = (count - start).min(L::LANES);
+            let lanes = |a: &[f64; BATCH_CAPACITY]| L::load(a, start);
             let vector = |a: &[[f64; BATCH_CAPACITY]; 3]| V3::new(lanes(&a[0]), lanes(&a[1]), lanes(&a[2]));
             // The law sees the lower id as i: a pair listed the other way round is evaluated
             // as given with its spring reversed (the law is odd under the exchange).
             let [id_i, id_j] = &batch.id;
-            let mirrored = F64x4::from_bits(
-                (0..LANES).fold(0, |bits, l| bits | u32::from(id_i[start + l] > id_j[start + l]) << l),
-            );
+            let mirrored =
+                L::from_bits((0..L::LANES).fold(0, |bits, l| bits | u32::from(id_i[start + l] > id_j[start + l]) << l));
             // Lanes past the batch's end compute on whatever the batch holds there; their
             // results are not used.
-            let memory = gather_memory(&histories[start..start + used]);
+            let memory = gather_memory::<L>(&histories[start..start + used]);
             let memory =
                 Memory { displacement: V3::select(mirrored, -memory.displacement, memory.displacement), ..memory };
             let input = ContactInput {
@@ -73,11 +107,11 @@ mod avx2 {
                 spin_i: vector(&batch.angular_velocity[0]),
                 spin_j: vector(&batch.angular_velocity[1]),
                 memory,
-                coefficients: gather_coefficients(kernel, batch, start, used),
+                coefficients: gather_coefficients::<L>(kernel, batch, start, used),
             };
             let out = resolve(&input, &rule);
             let force = out.normal_force + out.tangential_force;
-            let store_vector = |a: &mut [[f64; BATCH_CAPACITY]; 3], v: V3<F64x4>| {
+            let store_vector = |a: &mut [[f64; BATCH_CAPACITY]; 3], v: V3<L>| {
                 v.x.store(&mut a[0], start);
                 v.y.store(&mut a[1], start);
                 v.z.store(&mut a[2], start);
@@ -89,12 +123,14 @@ mod avx2 {
             input.r.dot(force).store(&mut results.virial, start);
             let memory = out.memory;
             let displacement = V3::select(mirrored, -memory.displacement, memory.displacement);
-            let (x, y, z) = (displacement.x.to_array(), displacement.y.to_array(), displacement.z.to_array());
-            let (known, approach, force) = (
-                memory.has_previous.bits(),
-                memory.previous_approach.to_array(),
-                memory.previous_normal_force.to_array(),
-            );
+            let column = |v: L| {
+                let mut out = [0.0; MAX_LANES];
+                v.store(&mut out, 0);
+                out
+            };
+            let (x, y, z) = (column(displacement.x), column(displacement.y), column(displacement.z));
+            let (known, approach, force) =
+                (L::bits(memory.has_previous), column(memory.previous_approach), column(memory.previous_normal_force));
             for (l, history) in histories[start..start + used].iter_mut().enumerate() {
                 *history = ContactHistory {
                     displacement: Vec3::new(x[l], y[l], z[l]),
@@ -105,10 +141,10 @@ mod avx2 {
         }
     }
 
-    /// The memory of up to four contacts in lanes (the rest: none).
+    /// The memory of up to `L::LANES` contacts in lanes (the rest: none).
     #[inline(always)]
-    fn gather_memory(histories: &[ContactHistory]) -> Memory<F64x4> {
-        let mut columns = [[0.0; LANES]; 5];
+    fn gather_memory<L: Lanes>(histories: &[ContactHistory]) -> Memory<L> {
+        let mut columns = [[0.0; MAX_LANES]; 5];
         let mut known = 0;
         for (l, h) in histories.iter().enumerate() {
             let d = h.displacement;
@@ -117,10 +153,10 @@ mod avx2 {
             columns[4][l] = h.previous_normal_force;
             known |= u32::from(h.previous_approach.is_some()) << l;
         }
-        let lanes = |k: usize| F64x4::load(&columns[k], 0);
+        let lanes = |k: usize| L::load(&columns[k], 0);
         Memory {
             displacement: V3::new(lanes(0), lanes(1), lanes(2)),
-            has_previous: F64x4::from_bits(known),
+            has_previous: L::from_bits(known),
             previous_approach: lanes(3),
             previous_normal_force: lanes(4),
         }
@@ -129,17 +165,22 @@ mod avx2 {
     /// The laws of the `used` pairs of `batch` from `start` in lanes (the others repeat the
     /// first's). A group of one species pair, the usual case, reads its law once.
     #[inline(always)]
-    fn gather_coefficients(kernel: &DemKernel, batch: &PairBatch, start: usize, used: usize) -> Coefficients<F64x4> {
+    fn gather_coefficients<L: Lanes>(
+        kernel: &DemKernel,
+        batch: &PairBatch,
+        start: usize,
+        used: usize,
+    ) -> Coefficients<L> {
         let [si, sj] = &batch.species;
         let law = |l: usize| kernel.coefficients_of(si[start + l.min(used - 1)], sj[start + l.min(used - 1)]);
         let first = law(0);
         if (1..used).all(|l| si[start + l] == si[start] && sj[start + l] == sj[start]) {
             return splat(first);
         }
-        let laws: [Coefficients<f64>; LANES] = std::array::from_fn(law);
-        let value = |f: &dyn Fn(&Coefficients<f64>) -> f64| F64x4::load(&laws.map(|c| f(&c)), 0);
+        let laws: [Coefficients<f64>; MAX_LANES] = std::array::from_fn(law);
+        let value = |f: &dyn Fn(&Coefficients<f64>) -> f64| L::load(&laws.map(|c| f(&c)), 0);
         let flag = |f: &dyn Fn(&Coefficients<f64>) -> bool| {
-            F64x4::from_bits(laws.iter().enumerate().fold(0, |bits, (l, c)| bits | u32::from(f(c)) << l))
+            L::from_bits(laws.iter().take(L::LANES).enumerate().fold(0, |bits, (l, c)| bits | u32::from(f(c)) << l))
         };
         Coefficients {
             exists: flag(&|c| c.exists),
@@ -158,19 +199,19 @@ mod avx2 {
 
     /// One law in every lane.
     #[inline(always)]
-    fn splat(c: Coefficients<f64>) -> Coefficients<F64x4> {
+    fn splat<L: Lanes>(c: Coefficients<f64>) -> Coefficients<L> {
         Coefficients {
-            exists: F64x4::mask(c.exists),
-            immobile_i: F64x4::mask(c.immobile_i),
-            immobile_j: F64x4::mask(c.immobile_j),
-            normal_stiffness: F64x4::splat(c.normal_stiffness),
-            tangential_stiffness: F64x4::splat(c.tangential_stiffness),
-            friction: F64x4::splat(c.friction),
-            damping: F64x4::splat(c.damping),
-            by_restitution: F64x4::mask(c.by_restitution),
-            by_rate: F64x4::mask(c.by_rate),
-            explicit_tangential_damping: F64x4::mask(c.explicit_tangential_damping),
-            tangential_damping: F64x4::splat(c.tangential_damping),
+            exists: L::mask(c.exists),
+            immobile_i: L::mask(c.immobile_i),
+            immobile_j: L::mask(c.immobile_j),
+            normal_stiffness: L::splat(c.normal_stiffness),
+            tangential_stiffness: L::splat(c.tangential_stiffness),
+            friction: L::splat(c.friction),
+            damping: L::splat(c.damping),
+            by_restitution: L::mask(c.by_restitution),
+            by_rate: L::mask(c.by_rate),
+            explicit_tangential_damping: L::mask(c.explicit_tangential_damping),
+            tangential_damping: L::splat(c.tangential_damping),
         }
     }
 }

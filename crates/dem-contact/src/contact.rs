@@ -1,6 +1,7 @@
 //! The contact law itself, written once over [`Real`] numbers: for one pair (`f64`, through
-//! [`crate::DemKernel::contact`]) or, on x86-64 with AVX2, for four at once (`F64x4` of
-//! [`crate::lanes`], through the batches of [`crate::batch`]), bitwise the same per pair. Branches of the law are selects of
+//! [`crate::DemKernel::contact`]) or, on x86-64 with AVX2 or AVX-512F, for four or eight at once
+//! (`F64x4` and `F64x8` of [`crate::lanes`], through the batches of [`crate::batch`]), bitwise
+//! the same per pair. Branches of the law are selects of
 //! both outcomes; see [`crate::DemKernel`] for the law and [`crate::ContactTiming`] for the
 //! normal motion within a step.
 

@@ -42,6 +42,19 @@ pub enum ContactTiming {
     StepPoints,
 }
 
+/// How many contacts a batch evaluates at once in vector lanes (the results are bitwise the
+/// same for every choice; only the speed differs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LaneWidth {
+    /// The widest the CPU offers: eight with AVX-512F, four with AVX2, else one. The default.
+    #[default]
+    Widest,
+    /// At most four (AVX2), for CPUs that slow down under AVX-512.
+    AtMostFour,
+    /// One contact at a time.
+    One,
+}
+
 /// The state one contact keeps between steps. Default = no contact. Serialisable (serde) for
 /// checkpoints.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -133,6 +146,7 @@ pub struct DemKernel {
     coefficients: Vec<Coefficients<f64>>,
     end: ContactEnd,
     timing: ContactTiming,
+    lane_width: LaneWidth,
     lookahead: f64,
     min_steps_per_contact: f64,
     max_initial_overlap: f64,
@@ -159,6 +173,7 @@ impl DemKernel {
             coefficients: vec![Coefficients::default(); n * n],
             end: ContactEnd::default(),
             timing: ContactTiming::default(),
+            lane_width: LaneWidth::default(),
             lookahead: 0.05,
             min_steps_per_contact: 50.0,
             max_initial_overlap: 0.01,
@@ -276,6 +291,17 @@ impl DemKernel {
     pub fn with_timing(mut self, timing: ContactTiming) -> Self {
         self.timing = timing;
         self
+    }
+
+    /// Chooses how many contacts a batch evaluates at once (default [`LaneWidth::Widest`]).
+    pub fn with_lane_width(mut self, width: LaneWidth) -> Self {
+        self.lane_width = width;
+        self
+    }
+
+    /// How many contacts a batch evaluates at once.
+    pub fn lane_width(&self) -> LaneWidth {
+        self.lane_width
     }
 
     /// How far apart (surface gap, same unit as the radii; default 0.05) two grains may be and

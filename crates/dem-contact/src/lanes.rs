@@ -1,6 +1,6 @@
 //! Numbers the contact law is written over: one `f64` (one pair) or, on x86-64, `F64x4` (four
-//! pairs, one per lane of an AVX register), so the one law of [`crate::contact`] serves single
-//! pairs and batches.
+//! pairs, one per lane of an AVX register) and `F64x8` (eight, in an AVX-512 register), so the
+//! one law of [`crate::contact`] serves single pairs and batches.
 //!
 //! Every lane operation is the scalar IEEE operation (no fused multiply-adds, no reassociation)
 //! and a branch becomes a select of both outcomes, so a lane's result is bitwise the scalar
@@ -105,18 +105,40 @@ impl Real for f64 {
     }
 }
 
+/// A [`Real`] of several lanes, one pair each, loaded from and stored to the batch's arrays.
+pub(crate) trait Lanes: Real {
+    /// Lanes in one value (at most [`MAX_LANES`]).
+    const LANES: usize;
+    /// The values of `values[start..start + LANES]`.
+    ///
+    /// # Panics
+    /// If `values` is shorter than `start + LANES`.
+    fn load(values: &[f64], start: usize) -> Self;
+    /// Stores the lanes in `values[start..start + LANES]`.
+    ///
+    /// # Panics
+    /// If `values` is shorter than `start + LANES`.
+    fn store(self, values: &mut [f64], start: usize);
+    /// Whether each lane of `mask` is true, as bits 0 to LANES − 1.
+    fn bits(mask: Self::Mask) -> u32;
+    /// Truth values from bits 0 to LANES − 1 of `bits`.
+    fn from_bits(bits: u32) -> Self::Mask;
+}
+
+/// The most lanes of any [`Lanes`] type (scratch arrays are this long).
+pub(crate) const MAX_LANES: usize = 8;
+
 #[cfg(target_arch = "x86_64")]
-pub(crate) use avx::{F64x4, LANES};
+pub(crate) use avx::F64x4;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx512::F64x8;
 
 /// Four lanes in one AVX register.
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::Real;
+    use super::{Lanes, Real};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
-
-    /// Lanes of [`F64x4`].
-    pub(crate) const LANES: usize = 4;
 
     /// Four `f64`, one pair each, or four truth values (all bits set for true).
     ///
@@ -133,48 +155,31 @@ mod avx {
         }
     }
 
-    impl F64x4 {
-        /// The four values from `values[start..start + 4]`.
-        ///
-        /// # Panics
-        /// If `values` is shorter than `start + 4`.
+    impl Lanes for F64x4 {
+        const LANES: usize = 4;
+
         #[inline(always)]
-        pub(crate) fn load(values: &[f64], start: usize) -> Self {
-            let lanes = &values[start..start + LANES];
+        fn load(values: &[f64], start: usize) -> Self {
+            let lanes = &values[start..start + 4];
             // SAFETY: AVX is there (see the type); the four values exist (checked above).
             Self(unsafe { _mm256_loadu_pd(lanes.as_ptr()) })
         }
 
-        /// The four lanes.
         #[inline(always)]
-        pub(crate) fn to_array(self) -> [f64; LANES] {
-            let mut out = [0.0; LANES];
-            // SAFETY: AVX is there (see the type); `out` holds four values.
-            unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) };
-            out
-        }
-
-        /// Stores the four lanes in `values[start..start + 4]`.
-        ///
-        /// # Panics
-        /// If `values` is shorter than `start + 4`.
-        #[inline(always)]
-        pub(crate) fn store(self, values: &mut [f64], start: usize) {
-            let lanes = &mut values[start..start + LANES];
+        fn store(self, values: &mut [f64], start: usize) {
+            let lanes = &mut values[start..start + 4];
             // SAFETY: AVX is there (see the type); the four places exist (checked above).
             unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), self.0) };
         }
 
-        /// Whether each lane is true, as bits 0-3.
         #[inline(always)]
-        pub(crate) fn bits(self) -> u32 {
+        fn bits(mask: Self) -> u32 {
             // SAFETY: AVX is there (see the type).
-            unsafe { _mm256_movemask_pd(self.0) as u32 }
+            unsafe { _mm256_movemask_pd(mask.0) as u32 }
         }
 
-        /// Truth values from bits 0-3 of `bits`.
         #[inline(always)]
-        pub(crate) fn from_bits(bits: u32) -> Self {
+        fn from_bits(bits: u32) -> Self {
             let lane = |k: u32| if bits >> k & 1 == 1 { -1i64 } else { 0 };
             // SAFETY: AVX is there (see the type).
             Self(unsafe { _mm256_castsi256_pd(_mm256_setr_epi64x(lane(0), lane(1), lane(2), lane(3))) })
@@ -230,7 +235,7 @@ mod avx {
 
         #[inline(always)]
         fn mask(b: bool) -> Self {
-            Self::from_bits(if b { 0b1111 } else { 0 })
+            <Self as Lanes>::from_bits(if b { 0b1111 } else { 0 })
         }
 
         #[inline(always)]
@@ -267,6 +272,165 @@ mod avx {
         fn select(mask: Self, yes: Self, no: Self) -> Self {
             // SAFETY: AVX is there (see the type).
             Self(unsafe { _mm256_blendv_pd(no.0, yes.0, mask.0) })
+        }
+    }
+}
+
+/// Eight lanes in one AVX-512 register.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{Lanes, Real};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+    /// Eight `f64`, one pair each.
+    ///
+    /// Every operation is an AVX-512F instruction: values of this type may only be made and used
+    /// in code that runs after checking that the CPU has AVX-512F (the batch's entry,
+    /// `crate::batch::evaluate`, does).
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct F64x8(__m512d);
+
+    /// Eight truth values, one bit each (an AVX-512 mask).
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub(crate) struct Mask8(u8);
+
+    impl BitAnd for Mask8 {
+        type Output = Self;
+        #[inline(always)]
+        fn bitand(self, other: Self) -> Self {
+            Self(self.0 & other.0)
+        }
+    }
+
+    impl BitOr for Mask8 {
+        type Output = Self;
+        #[inline(always)]
+        fn bitor(self, other: Self) -> Self {
+            Self(self.0 | other.0)
+        }
+    }
+
+    impl Not for Mask8 {
+        type Output = Self;
+        #[inline(always)]
+        fn not(self) -> Self {
+            Self(!self.0)
+        }
+    }
+
+    impl Default for F64x8 {
+        #[inline(always)]
+        fn default() -> Self {
+            Self::splat(0.0)
+        }
+    }
+
+    macro_rules! lane_wise {
+        ($trait:ident, $method:ident, $intrinsic:ident) => {
+            impl $trait for F64x8 {
+                type Output = Self;
+                #[inline(always)]
+                fn $method(self, other: Self) -> Self {
+                    // SAFETY: AVX-512F is there (see the type).
+                    Self(unsafe { $intrinsic(self.0, other.0) })
+                }
+            }
+        };
+    }
+
+    lane_wise!(Add, add, _mm512_add_pd);
+    lane_wise!(Sub, sub, _mm512_sub_pd);
+    lane_wise!(Mul, mul, _mm512_mul_pd);
+    lane_wise!(Div, div, _mm512_div_pd);
+
+    impl Neg for F64x8 {
+        type Output = Self;
+        #[inline(always)]
+        fn neg(self) -> Self {
+            // SAFETY: AVX-512F is there (see the type). The sign bit flipped, as `-x` does.
+            Self(unsafe {
+                _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(self.0), _mm512_set1_epi64(i64::MIN)))
+            })
+        }
+    }
+
+    impl Real for F64x8 {
+        type Mask = Mask8;
+
+        #[inline(always)]
+        fn splat(x: f64) -> Self {
+            // SAFETY: AVX-512F is there (see the type).
+            Self(unsafe { _mm512_set1_pd(x) })
+        }
+
+        #[inline(always)]
+        fn mask(b: bool) -> Mask8 {
+            Mask8(if b { 0xff } else { 0 })
+        }
+
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: AVX-512F is there (see the type).
+            Self(unsafe { _mm512_sqrt_pd(self.0) })
+        }
+
+        #[inline(always)]
+        fn abs(self) -> Self {
+            // SAFETY: AVX-512F is there (see the type).
+            Self(unsafe { _mm512_abs_pd(self.0) })
+        }
+
+        #[inline(always)]
+        fn lt(self, other: Self) -> Mask8 {
+            // SAFETY: AVX-512F is there (see the type).
+            Mask8(unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, other.0) })
+        }
+
+        #[inline(always)]
+        fn le(self, other: Self) -> Mask8 {
+            // SAFETY: AVX-512F is there (see the type).
+            Mask8(unsafe { _mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, other.0) })
+        }
+
+        #[inline(always)]
+        fn eq(self, other: Self) -> Mask8 {
+            // SAFETY: AVX-512F is there (see the type).
+            Mask8(unsafe { _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, other.0) })
+        }
+
+        #[inline(always)]
+        fn select(mask: Mask8, yes: Self, no: Self) -> Self {
+            // SAFETY: AVX-512F is there (see the type).
+            Self(unsafe { _mm512_mask_blend_pd(mask.0, no.0, yes.0) })
+        }
+    }
+
+    impl Lanes for F64x8 {
+        const LANES: usize = 8;
+
+        #[inline(always)]
+        fn load(values: &[f64], start: usize) -> Self {
+            let lanes = &values[start..start + 8];
+            // SAFETY: AVX-512F is there (see the type); the eight values exist (checked above).
+            Self(unsafe { _mm512_loadu_pd(lanes.as_ptr()) })
+        }
+
+        #[inline(always)]
+        fn store(self, values: &mut [f64], start: usize) {
+            let lanes = &mut values[start..start + 8];
+            // SAFETY: AVX-512F is there (see the type); the eight places exist (checked above).
+            unsafe { _mm512_storeu_pd(lanes.as_mut_ptr(), self.0) };
+        }
+
+        #[inline(always)]
+        fn bits(mask: Mask8) -> u32 {
+            mask.0 as u32
+        }
+
+        #[inline(always)]
+        fn from_bits(bits: u32) -> Mask8 {
+            Mask8(bits as u8)
         }
     }
 }
@@ -383,20 +547,55 @@ impl From<V3<f64>> for dpd_core::Vec3 {
 mod tests {
     use super::*;
 
-    #[cfg(target_arch = "x86_64")]
-    #[test]
-    fn every_lane_is_the_scalar_operation_bit_for_bit() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return;
-        }
-        let xs = [1.5, -0.0, f64::NAN, 3.0e-310, -2.25, f64::INFINITY, 7.0, 0.1, 0.0, -1.0, 2.0, f64::NAN];
-        let ys = [0.3, 0.0, 1.0, f64::NAN, -2.25, 2.0, -7.0, 0.2, -0.0, f64::NEG_INFINITY, 2.0, f64::NAN];
-        for start in (0..xs.len()).step_by(LANES) {
-            let (a, b) = (F64x4::load(&xs, start), F64x4::load(&ys, start));
-            for l in 0..LANES {
+    /// Every operation of `L`, lane by lane, against the scalar one, on values with zeros of
+    /// both signs, NaNs, infinities and a subnormal.
+    fn every_lane_of<L: Lanes>() {
+        let xs = [
+            1.5,
+            -0.0,
+            f64::NAN,
+            3.0e-310,
+            -2.25,
+            f64::INFINITY,
+            7.0,
+            0.1,
+            0.0,
+            -1.0,
+            2.0,
+            f64::NAN,
+            5.0,
+            -3.0,
+            1e300,
+            0.5,
+        ];
+        let ys = [
+            0.3,
+            0.0,
+            1.0,
+            f64::NAN,
+            -2.25,
+            2.0,
+            -7.0,
+            0.2,
+            -0.0,
+            f64::NEG_INFINITY,
+            2.0,
+            f64::NAN,
+            5.0,
+            0.0,
+            1e300,
+            -0.5,
+        ];
+        for start in (0..xs.len()).step_by(L::LANES) {
+            let (a, b) = (L::load(&xs, start), L::load(&ys, start));
+            for l in 0..L::LANES {
                 let (x, y) = (xs[start + l], ys[start + l]);
-                let lane = |v: F64x4| v.to_array()[l];
-                let truth = |m: F64x4| m.bits() >> l & 1 == 1;
+                let lane = |v: L| {
+                    let mut out = [0.0; MAX_LANES];
+                    v.store(&mut out, 0);
+                    out[l]
+                };
+                let truth = |m: L::Mask| L::bits(m) >> l & 1 == 1;
                 let same = |got: f64, want: f64| assert_eq!(got.to_bits(), want.to_bits(), "lane {l}: {x} {y}");
                 same(lane(a + b), x + y);
                 same(lane(a - b), x - y);
@@ -412,11 +611,23 @@ mod tests {
                 assert_eq!(truth(a.ne(b)), x != y);
                 assert_eq!(truth(a.gt(b)), x > y);
                 assert_eq!(truth(a.ge(b)), x >= y);
-                assert_eq!(truth(!a.lt(b) & a.le(b) | F64x4::mask(false)), x == y);
-                same(lane(F64x4::select(a.lt(b), a, b)), if x < y { x } else { y });
+                assert_eq!(truth(!a.lt(b) & a.le(b) | L::mask(false)), x == y);
+                assert!(truth(L::mask(true)) && !truth(L::mask(false)));
+                same(lane(L::select(a.lt(b), a, b)), if x < y { x } else { y });
             }
         }
-        assert_eq!(F64x4::from_bits(0b1010).bits(), 0b1010);
+        assert_eq!(L::bits(L::from_bits(0b1010)), 0b1010);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn every_lane_is_the_scalar_operation_bit_for_bit() {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            every_lane_of::<F64x4>();
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            every_lane_of::<F64x8>();
+        }
     }
 
     #[test]

@@ -50,5 +50,5 @@ mod lanes;
 pub mod law;
 pub mod spring_dashpot;
 
-pub use kernel::{ContactEnd, ContactForces, ContactHistory, ContactTiming, DemKernel};
+pub use kernel::{ContactEnd, ContactForces, ContactHistory, ContactTiming, DemKernel, LaneWidth};
 pub use law::{ContactLaw, NormalDamping};

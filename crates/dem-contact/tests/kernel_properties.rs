@@ -4,7 +4,7 @@
 //! dissipation >= 0, the elastic energy's gradient; and the law's own details (the Coulomb limit
 //! of the stored spring, no force without contact).
 
-use dem_contact::{ContactHistory, ContactLaw, ContactTiming, DemKernel};
+use dem_contact::{ContactHistory, ContactLaw, ContactTiming, DemKernel, LaneWidth};
 use dpd_core::{Domain, Pair, PairKernel, PairResult, Site, Species, StepContext, Vec3};
 use proptest::prelude::*;
 use testkit::{check_pair, strategy, Claims};
@@ -228,14 +228,17 @@ proptest! {
         dt in 1.0e-4..2.0e-2f64,
         pairs in proptest::collection::vec(mixed_pair(), 1..=32),
     ) {
-        let kernel = mixed_kernel(timing, clamped, dt);
         let (pairs, histories): (Vec<Pair>, Vec<ContactHistory>) = pairs.into_iter().unzip();
-        testkit::pair::batch_consistency(&kernel, &pairs, &histories)?;
         // One law throughout (the lanes' law read once).
         let same: Vec<usize> = (0..pairs.len()).filter(|&k| pairs[k].i.species == pairs[k].j.species).collect();
         let pick = |k: &usize| (pairs[*k], histories[*k]);
         let (same_pairs, same_histories): (Vec<Pair>, Vec<ContactHistory>) = same.iter().map(pick).unzip();
-        testkit::pair::batch_consistency(&kernel, &same_pairs, &same_histories)?;
+        // Every lane width this CPU runs (eight and four lanes, or fewer) and one at a time.
+        for width in [LaneWidth::Widest, LaneWidth::AtMostFour, LaneWidth::One] {
+            let kernel = mixed_kernel(timing, clamped, dt).with_lane_width(width);
+            testkit::pair::batch_consistency(&kernel, &pairs, &histories)?;
+            testkit::pair::batch_consistency(&kernel, &same_pairs, &same_histories)?;
+        }
     }
 }
 

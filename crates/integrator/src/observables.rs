@@ -258,7 +258,7 @@ impl ThermoSampler {
             done += chunk;
             self.temperature.push(sim.temperature());
             self.pressure.push(sim.pressure());
-            if self.rdf_every > 0 && sim.step() % self.rdf_every == 0 {
+            if self.rdf_every > 0 && sim.step().is_multiple_of(self.rdf_every) {
                 self.rdf.sample(sim.particles(), sim.domain())?;
             }
             progress(done, sim);
