@@ -450,6 +450,7 @@ impl DemKernel {
 
     /// What every contact of the step prepared by `begin_step` shares.
     #[inline(always)]
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the lane batches
     pub(crate) fn step_rule(&self) -> StepRule {
         self.rule(self.dt, self.lead)
     }

@@ -106,6 +106,7 @@ impl Real for f64 {
 }
 
 /// A [`Real`] of several lanes, one pair each, loaded from and stored to the batch's arrays.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // implemented by the x86-64 lane types
 pub(crate) trait Lanes: Real {
     /// Lanes in one value (at most [`MAX_LANES`]).
     const LANES: usize;
@@ -126,6 +127,7 @@ pub(crate) trait Lanes: Real {
 }
 
 /// The most lanes of any [`Lanes`] type (scratch arrays are this long).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) const MAX_LANES: usize = 8;
 
 #[cfg(target_arch = "x86_64")]

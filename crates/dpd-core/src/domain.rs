@@ -128,6 +128,7 @@ impl Domain {
 
     /// The edge per axis (0 on closed axes) and its inverse (0 on closed axes): the two vectors
     /// [`Domain::minimum_image`] computes with, for code that images in lanes.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     pub(crate) fn image_periods(&self) -> (Vec3, Vec3) {
         (self.period, self.inverse_period)
     }

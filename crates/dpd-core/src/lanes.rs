@@ -4,6 +4,7 @@
 
 /// Whether this CPU runs the AVX2 filters (x86-64 with AVX2 and POPCNT; checked once and cached
 /// by the standard library).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // the filters run on x86-64 only
 pub(crate) fn avx2_available() -> bool {
     #[cfg(target_arch = "x86_64")]
     return std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt");
@@ -12,6 +13,7 @@ pub(crate) fn avx2_available() -> bool {
 }
 
 /// For each 4-bit mask, the lane numbers of its set bits in order, then zeros.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) const PACKED: [[u32; 4]; 16] = {
     let mut table = [[0u32; 4]; 16];
     let mut mask = 0;

@@ -9,6 +9,7 @@
 //! the kept slots are bitwise the scalar loop's (a test compares them).
 
 /// Whether this CPU runs [`within_reach_in_fours`].
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_imports))]
 pub(crate) use crate::lanes::avx2_available as available;
 
 #[cfg(target_arch = "x86_64")]

@@ -15,6 +15,7 @@ use crate::history::BlockContacts;
 use crate::neighbor::PairList;
 use crate::pair::{evaluate_oriented, Pair, PairKernel, PairResult, RadiusCutoff, Site};
 use crate::particles::ParticleView;
+#[cfg(target_arch = "x86_64")]
 use crate::reach_filter;
 use crate::{Domain, Vec3};
 
@@ -349,12 +350,11 @@ impl<K: PairKernel> Sweep<'_, K> {
             // The window's slots within reach (their offsets from `start`), found four at a time
             // where the CPU can, the rest one by one, without a branch.
             let (window, rows_of_window) = (&partners[start..end], &row_of[..end - start]);
-            let (mut filtered, mut kept) = (0, 0);
             #[cfg(target_arch = "x86_64")]
-            if UNIFORM && vector_filter {
+            let (filtered, mut kept) = if UNIFORM && vector_filter {
                 // SAFETY: the CPU has AVX2 (`vector_filter`); the list was built for these
                 // particles (the sweep's contract), so every row and partner indexes them.
-                (filtered, kept) = unsafe {
+                unsafe {
                     reach_filter::within_reach_in_fours::<RADIUS_RULE>(
                         positions,
                         radii,
@@ -365,8 +365,12 @@ impl<K: PairKernel> Sweep<'_, K> {
                         rule,
                         &mut within,
                     )
-                };
-            }
+                }
+            } else {
+                (0, 0)
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let (filtered, mut kept) = (0, 0);
             for (offset, (&j, &row)) in window.iter().zip(rows_of_window).enumerate().skip(filtered) {
                 let (i, j) = (row as usize, j as usize);
                 let r2 = domain.minimum_image(positions[i] - positions[j]).length_squared();

@@ -7,6 +7,7 @@
 //! fused multiply-adds, so the kept set is bitwise the scalar one (a test compares them).
 
 /// Whether this CPU runs [`within_radius_in_fours`].
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_imports))]
 pub(super) use crate::lanes::avx2_available as available;
 
 #[cfg(target_arch = "x86_64")]

@@ -7,6 +7,7 @@
 //! volume) were measured slower for the DPD fluid: at ρ = 3 they hold about one particle, and
 //! the per-strip work outweighs the candidates saved (docs/performance.md).
 
+#[cfg(target_arch = "x86_64")]
 use super::candidate_filter;
 use super::{ChannelSpec, Groups, PairList};
 use crate::domain::Domain;
@@ -192,16 +193,20 @@ impl Candidates<'_> {
         out: &mut [u32],
     ) -> usize {
         let count = self.positions.len();
-        let (mut consumed, mut kept) = (0, 0);
         #[cfg(target_arch = "x86_64")]
-        if VECTOR && !ALIASED && !ORDERED {
+        let (consumed, kept) = if VECTOR && !ALIASED && !ORDERED {
             // SAFETY: VECTOR is set only where the CPU has AVX2 (see CellList::build_rows).
-            (consumed, kept) = unsafe {
+            unsafe {
                 candidate_filter::within_radius_in_fours(readable, count, self.origin, self.radius_squared, first, out)
-            };
-        }
+            }
+        } else {
+            (0, 0)
+        };
         #[cfg(not(target_arch = "x86_64"))]
-        let _ = readable;
+        let (consumed, kept) = {
+            let _ = readable;
+            (0, 0)
+        };
         let rest = Candidates { positions: &self.positions[consumed..], ..*self };
         kept + rest.compact::<ALIASED, ORDERED>(first + consumed as u32.., domain, &mut out[kept..count])
     }
