@@ -130,6 +130,22 @@ pub(crate) trait Lanes: Real {
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) const MAX_LANES: usize = 8;
 
+/// `impl $trait for $lanes` by the lane-wise `$intrinsic` of two values: used inside the lane
+/// types' modules, whose values exist only where the CPU runs their instructions.
+#[cfg(target_arch = "x86_64")]
+macro_rules! lane_wise {
+    ($lanes:ident, $trait:ident, $method:ident, $intrinsic:ident) => {
+        impl $trait for $lanes {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                // SAFETY: the CPU has the type's instructions (see the type).
+                Self(unsafe { $intrinsic(self.0, other.0) })
+            }
+        }
+    };
+}
+
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx::F64x4;
 #[cfg(target_arch = "x86_64")]
@@ -188,25 +204,12 @@ mod avx {
         }
     }
 
-    macro_rules! lane_wise {
-        ($trait:ident, $method:ident, $intrinsic:ident) => {
-            impl $trait for F64x4 {
-                type Output = Self;
-                #[inline(always)]
-                fn $method(self, other: Self) -> Self {
-                    // SAFETY: AVX is there (see the type).
-                    Self(unsafe { $intrinsic(self.0, other.0) })
-                }
-            }
-        };
-    }
-
-    lane_wise!(Add, add, _mm256_add_pd);
-    lane_wise!(Sub, sub, _mm256_sub_pd);
-    lane_wise!(Mul, mul, _mm256_mul_pd);
-    lane_wise!(Div, div, _mm256_div_pd);
-    lane_wise!(BitAnd, bitand, _mm256_and_pd);
-    lane_wise!(BitOr, bitor, _mm256_or_pd);
+    lane_wise!(F64x4, Add, add, _mm256_add_pd);
+    lane_wise!(F64x4, Sub, sub, _mm256_sub_pd);
+    lane_wise!(F64x4, Mul, mul, _mm256_mul_pd);
+    lane_wise!(F64x4, Div, div, _mm256_div_pd);
+    lane_wise!(F64x4, BitAnd, bitand, _mm256_and_pd);
+    lane_wise!(F64x4, BitOr, bitor, _mm256_or_pd);
 
     impl Neg for F64x4 {
         type Output = Self;
@@ -328,23 +331,10 @@ mod avx512 {
         }
     }
 
-    macro_rules! lane_wise {
-        ($trait:ident, $method:ident, $intrinsic:ident) => {
-            impl $trait for F64x8 {
-                type Output = Self;
-                #[inline(always)]
-                fn $method(self, other: Self) -> Self {
-                    // SAFETY: AVX-512F is there (see the type).
-                    Self(unsafe { $intrinsic(self.0, other.0) })
-                }
-            }
-        };
-    }
-
-    lane_wise!(Add, add, _mm512_add_pd);
-    lane_wise!(Sub, sub, _mm512_sub_pd);
-    lane_wise!(Mul, mul, _mm512_mul_pd);
-    lane_wise!(Div, div, _mm512_div_pd);
+    lane_wise!(F64x8, Add, add, _mm512_add_pd);
+    lane_wise!(F64x8, Sub, sub, _mm512_sub_pd);
+    lane_wise!(F64x8, Mul, mul, _mm512_mul_pd);
+    lane_wise!(F64x8, Div, div, _mm512_div_pd);
 
     impl Neg for F64x8 {
         type Output = Self;
