@@ -27,12 +27,16 @@ pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize) -> Option<(Vec3,
     let piece = force.len().div_ceil(PIECES).max(4096);
     let mut energies = [0.0f64; PIECES];
     force.par_chunks_mut(piece).zip(energies.par_iter_mut()).enumerate().for_each(|(k, (forces, energy))| {
+        // Summed in a local, not in `*energy`: a store and reload a particle would chain every
+        // iteration through memory. The same additions in the same order, so the same sum.
+        let mut sum = 0.0;
         for (i, f) in (k * piece..).zip(forces.iter_mut()) {
             if let Some((push, e)) = add(i) {
                 *f += push;
-                *energy += e;
+                sum += e;
             }
         }
+        *energy = sum;
     });
     energies.iter().sum()
 }
