@@ -231,8 +231,10 @@ pub struct Particles {
     /// arrays as they are (every entry has the same bits).
     varied: Varied,
     /// Whether every force is known to be zero (set by [`Particles::clear_forces`] and
-    /// [`Particles::update_with_forces`], unset when the forces are handed out to write).
+    /// [`Particles::update_motion`], unset when the forces are handed out to write).
     forces_cleared: bool,
+    /// Whether every torque is known to be zero (as `forces_cleared`).
+    torques_cleared: bool,
     scratch_vec3: Vec<Vec3>,
     scratch_f64: Vec<f64>,
     scratch_u32: Vec<u32>,
@@ -401,6 +403,11 @@ impl Particles {
         self.rotating
     }
 
+    /// Ids of the particles with an inverse moment of inertia > 0, in push order.
+    pub fn spinning_ids(&self) -> &[u32] {
+        &self.spinning_ids
+    }
+
     /// Angular velocities (empty when nothing rotates).
     pub fn angular_velocities(&self) -> &[Vec3] {
         &self.angular_velocities
@@ -486,36 +493,72 @@ impl Particles {
             angular_velocities,
         };
         self.forces_cleared = false;
+        self.torques_cleared = false;
         Ok(ForceSplit { view, force: &mut self.forces, torque: &mut self.torques })
     }
 
-    /// Sets every force and torque to zero (in parallel; the forces only where they are not
-    /// known to be zero already).
+    /// Sets every force and torque to zero (in parallel; only those not known to be zero
+    /// already).
     pub fn clear_forces(&mut self) {
         use rayon::prelude::*;
-        let arrays = [(!self.forces_cleared).then_some(&mut self.forces), Some(&mut self.torques)];
+        let arrays =
+            [(!self.forces_cleared).then_some(&mut self.forces), (!self.torques_cleared).then_some(&mut self.torques)];
         for array in arrays.into_iter().flatten() {
             array.par_iter_mut().with_min_len(GATHER_CHUNK).for_each(|a| *a = Vec3::ZERO);
         }
         self.forces_cleared = true;
+        self.torques_cleared = true;
     }
 
-    /// Calls `update(position, velocity, force, inverse mass)` for every particle in parallel;
-    /// with `clear`, each force is read for the last time and set to zero in the same pass (for
-    /// an integrator's first half kick and drift when the next forces do not need the old ones;
-    /// a re-sort before the next evaluation then does not move the zeros either).
-    pub fn update_with_forces(&mut self, clear: bool, update: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) + Sync) {
+    /// One parallel pass over the particles for an integrator: calls `translate(position,
+    /// velocity, force, inverse mass)` for every particle and, with `rotate_all` (where
+    /// particles rotate), `rotate(angular velocity, torque, inverse moment of inertia)` too;
+    /// returns the sum of what the calls return (a blow-up probe, see the integrator). With
+    /// `clear`, each force (and, with the rotation, torque) is read for the last time and set
+    /// to zero in the same pass (for a first half kick and drift when the next forces do not
+    /// need the old ones; a re-sort before the next evaluation then does not move the zeros).
+    pub fn update_motion(
+        &mut self,
+        clear: bool,
+        rotate_all: bool,
+        translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> Vec3 + Sync,
+        rotate: impl Fn(&mut Vec3, Vec3, f64) -> Vec3 + Sync,
+    ) -> Vec3 {
+        use rayon::iter::Either;
         use rayon::prelude::*;
-        (self.positions.par_iter_mut().zip(&mut self.velocities))
-            .zip(self.forces.par_iter_mut().zip(&self.inverse_masses))
-            .with_min_len(GATHER_CHUNK)
-            .for_each(|((x, v), (f, &inverse_mass))| {
-                update(x, v, *f, inverse_mass);
+        const C: usize = GATHER_CHUNK;
+        let rotate_all = rotate_all && self.rotating;
+        let translation = (self.positions.par_chunks_mut(C).zip(self.velocities.par_chunks_mut(C)))
+            .zip(self.forces.par_chunks_mut(C).zip(self.inverse_masses.par_chunks(C)));
+        // The rotation arrays split at the same particles, or nothing to do for each piece.
+        let rotation = if rotate_all {
+            let pieces = self.angular_velocities.par_chunks_mut(C);
+            Either::Left(pieces.zip(self.torques.par_chunks_mut(C).zip(self.inverse_inertias.par_chunks(C))).map(Some))
+        } else {
+            Either::Right((0..translation.len()).into_par_iter().map(|_| None))
+        };
+        let probe = translation.zip(rotation).map(|(((x, v), (f, inverse_m)), rotation)| {
+            let mut probe = Vec3::ZERO;
+            for (((x, v), f), &inverse_m) in x.iter_mut().zip(v.iter_mut()).zip(f.iter_mut()).zip(inverse_m) {
+                probe += translate(x, v, *f, inverse_m);
                 if clear {
                     *f = Vec3::ZERO;
                 }
-            });
+            }
+            if let Some((w, (t, inverse_i))) = rotation {
+                for ((w, t), &inverse_i) in w.iter_mut().zip(t.iter_mut()).zip(inverse_i) {
+                    probe += rotate(w, *t, inverse_i);
+                    if clear {
+                        *t = Vec3::ZERO;
+                    }
+                }
+            }
+            probe
+        });
+        let probe = probe.reduce(|| Vec3::ZERO, |a, b| a + b);
         self.forces_cleared |= clear;
+        self.torques_cleared |= clear && rotate_all;
+        probe
     }
 
     /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
@@ -657,7 +700,9 @@ impl Particles {
         }
         if self.rotates() {
             gather(&mut self.angular_velocities, &mut self.scratch_vec3, new_to_old);
-            gather(&mut self.torques, &mut self.scratch_vec3, new_to_old);
+            if !self.torques_cleared {
+                gather(&mut self.torques, &mut self.scratch_vec3, new_to_old);
+            }
             if varied.inverse_inertias {
                 gather(&mut self.inverse_inertias, &mut self.scratch_f64, new_to_old);
             }
@@ -878,12 +923,20 @@ mod tests {
         write_forces(&mut p);
         // The update sees each particle's own force; then every force is zero, also after a
         // re-sort. An update that keeps the forces leaves them as they were.
-        p.update_with_forces(false, |_, _, _, _| {});
+        let spin = |_: &mut Vec3, _: Vec3, _: f64| Vec3::ZERO;
+        p.update_motion(false, true, |_, _, _, _| Vec3::ZERO, spin);
         assert_eq!(p.forces()[1], by_id(1));
-        p.update_with_forces(true, |x, v, f, inverse_mass| {
-            *v = f * inverse_mass;
-            *x += Vec3::ONE;
-        });
+        let probe = p.update_motion(
+            true,
+            true,
+            |x, v, f, inverse_mass| {
+                *v = f * inverse_mass;
+                *x += Vec3::ONE;
+                Vec3::X
+            },
+            spin,
+        );
+        assert_eq!(probe, Vec3::new(3.0, 0.0, 0.0), "one probe a particle, summed");
         assert_eq!(p.velocities()[2], by_id(2) / 3.0);
         assert_eq!(p.positions()[1], Vec3::splat(2.0));
         p.permute(&[1, 2, 0]);
@@ -991,6 +1044,43 @@ mod tests {
         let r = p.rotation_arrays();
         assert_eq!(r.spinning_ids, &[1, 3]);
         assert_eq!(r.spinning_ids.iter().map(|&id| r.index_of_id[id as usize]).collect::<Vec<_>>(), [2, 0]);
+    }
+
+    #[test]
+    fn the_motion_pass_turns_every_spinning_particle_and_clears_torques_only_when_it_turned_them() {
+        // 9,000 spheres: more than one piece of the pass, so the pieces' rotation arrays must
+        // split at the same particles as their translation arrays.
+        let mut p = Particles::new(1).unwrap();
+        for k in 0..9_000 {
+            p.push(ParticleInit::new(Species(0), Vec3::splat(k as f64)).radius(0.5)).unwrap();
+        }
+        let torque_of = |id: u32| Vec3::new(0.0, f64::from(id), 1.0);
+        let write_torques = |p: &mut Particles| {
+            let ids = p.ids().to_vec();
+            let split = p.split_for_forces(None, None).unwrap();
+            for (t, id) in split.torque.iter_mut().zip(ids) {
+                *t = torque_of(id);
+            }
+        };
+        let spin = |w: &mut Vec3, t: Vec3, inverse_i: f64| {
+            *w = t * inverse_i;
+            Vec3::Z
+        };
+        let inverse_i = p.inverse_inertias()[0];
+        for rotate_all in [false, true] {
+            write_torques(&mut p);
+            let probe = p.update_motion(true, rotate_all, |_, _, _, _| Vec3::X, spin);
+            let turned = if rotate_all { 9_000.0 } else { 0.0 };
+            assert_eq!(probe, Vec3::new(9_000.0, 0.0, turned));
+            // Without the rotation the torques stay, and a re-sort moves them with their ids.
+            p.permute(&(0..9_000).rev().collect::<Vec<u32>>());
+            for i in [0, 4_095, 4_096, 8_999] {
+                let id = p.ids()[i];
+                let (w, t) = (p.angular_velocities()[i], p.torques()[i]);
+                assert_eq!(w, if rotate_all { torque_of(id) * inverse_i } else { Vec3::ZERO }, "particle {id}");
+                assert_eq!(t, if rotate_all { Vec3::ZERO } else { torque_of(id) }, "particle {id}");
+            }
+        }
     }
 
     #[test]

@@ -421,10 +421,8 @@ impl Simulation {
         self.forces_current = false;
         self.update_neighbors()?;
         self.compute_forces()?;
-        let spin_finite = self.kick_rotation(0.5 * dt, false);
-        let (x, v, f, inv_m) = self.particles.integration_arrays();
-        let finite = kick(v, x, f, inv_m, 0.5 * dt);
-        self.check_finite(finite && spin_finite)
+        let finite = self.kick_with_forces(0.5 * dt);
+        self.check_finite(finite)
     }
 
     /// One step of r-RESPA: a half kick with the outer forces, n inner velocity-Verlet steps of
@@ -438,31 +436,38 @@ impl Simulation {
         let dt = self.scheme.dt();
         let h = dt / self.inner.steps as f64;
         self.kick_outer(0.5 * dt);
-        let mut spin_finite = true;
+        let mut finite = true;
         for k in 1..=self.inner.steps as u64 {
             self.kick_and_drift(h, true);
             self.forces_current = false;
             self.update_neighbors()?;
             self.compute_inner((self.step * self.inner.steps as u64) + k)?;
-            spin_finite &= self.kick_rotation(0.5 * h, false);
-            let (x, v, f, inv_m) = self.particles.integration_arrays();
-            kick(v, x, f, inv_m, 0.5 * h);
+            finite &= self.kick_with_forces(0.5 * h);
         }
         self.step += 1;
         self.compute_outer()?;
-        let finite = self.kick_outer(0.5 * dt);
-        self.check_finite(finite && spin_finite)
+        finite &= self.kick_outer(0.5 * dt);
+        self.check_finite(finite)
     }
 
     /// v += `dt`/2 · f/m, x += `dt` v (and ω += `dt`/2 · T/I) with the particles' forces, then
     /// the reflections at closed faces; `clear` zeroes the forces as they are read.
     fn kick_and_drift(&mut self, dt: f64, clear: bool) {
+        let half_dt = 0.5 * dt;
         let kick_and_drift = |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
-            *v += (0.5 * dt * inv_m) * f;
+            *v += (half_dt * inv_m) * f;
             *x += dt * *v;
+            Vec3::ZERO
         };
-        self.particles.update_with_forces(clear, kick_and_drift);
-        self.kick_rotation(0.5 * dt, false);
+        let spin = |w: &mut Vec3, t: Vec3, inv_i: f64| {
+            *w += (half_dt * inv_i) * t;
+            Vec3::ZERO
+        };
+        let dense = self.rotation_is_dense();
+        self.particles.update_motion(clear, dense, kick_and_drift, spin);
+        if !dense {
+            self.kick_rotation(half_dt, false);
+        }
         if let Some(rule) = self.reflection {
             let domain = &self.domain;
             let (x, v, _, _) = self.particles.integration_arrays();
@@ -470,6 +475,30 @@ impl Simulation {
                 self.reflections += domain.reflect(x, v, rule) as u64;
             }
         }
+    }
+
+    /// v += `half_dt` · f/m and ω += `half_dt` · T/I with the particles' forces and torques, in
+    /// one pass where most particles rotate; returns whether every v, x and ω is finite.
+    fn kick_with_forces(&mut self, half_dt: f64) -> bool {
+        let kick = |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
+            *v += (half_dt * inv_m) * f;
+            non_finite_probe(*v) + non_finite_probe(*x)
+        };
+        let spin = |w: &mut Vec3, t: Vec3, inv_i: f64| {
+            *w += (half_dt * inv_i) * t;
+            non_finite_probe(*w)
+        };
+        let dense = self.rotation_is_dense();
+        let finite = self.particles.update_motion(false, dense, kick, spin) == Vec3::ZERO;
+        // Where few particles rotate, only those are visited, after the pass.
+        finite & (dense || self.kick_rotation(half_dt, false))
+    }
+
+    /// Whether so many particles rotate that the rotational kick visits every particle, in the
+    /// pass of the translational one (otherwise it visits only the rotating ones).
+    fn rotation_is_dense(&self) -> bool {
+        let p = &self.particles;
+        p.rotates() && p.spinning_ids().len() * SPARSE_SPIN_FRACTION >= p.len()
     }
 
     /// The half kick of the outer forces (r-RESPA); returns whether every v, x and ω is finite.
