@@ -80,14 +80,15 @@ impl ForceField for FluidWall {
         let (lo, hi) = (ctx.domain.lo()[self.axis], ctx.domain.hi()[self.axis]);
         let mut along = Vec3::ZERO;
         along[self.axis] = 1.0;
-        out.energy += add_per_particle(&mut out.force[..p.len()], |i| {
-            let x = p.positions[i][self.axis];
+        let (wall, positions, species) = (*self, p.positions, p.species);
+        out.energy += add_per_particle(&mut out.force[..p.len()], move |i| {
+            let x = positions[i][wall.axis];
             // Only particles within a cutoff of a face feel the walls.
-            if !self.species.contains(p.species[i]) || (x - lo >= self.cutoff && hi - x >= self.cutoff) {
+            if !wall.species.contains(species[i]) || (x - lo >= wall.cutoff && hi - x >= wall.cutoff) {
                 return None;
             }
-            let (up, e_up) = self.force_and_energy(x - lo);
-            let (down, e_down) = self.force_and_energy(hi - x);
+            let (up, e_up) = wall.force_and_energy(x - lo);
+            let (down, e_down) = wall.force_and_energy(hi - x);
             Some(((up - down) * along, e_up + e_down))
         });
         Ok(())

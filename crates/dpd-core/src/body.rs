@@ -13,7 +13,9 @@ use rayon::prelude::*;
 /// or `None` where it feels none (then neither is added: a field acting on a few particles, or
 /// near a face, costs little elsewhere). The particles are split into fixed pieces, set by their
 /// count alone, and the pieces' energies are summed in order, so forces and energy do not depend
-/// on the number of threads.
+/// on the number of threads. `add` is copied into each piece (so it must be `Copy`: capture
+/// slices and `Copy` parameters, by `move`), where its captures stay in registers; through a
+/// reference they would be reloaded after every force written.
 ///
 /// ```
 /// use dpd_core::{body::add_per_particle, Vec3};
@@ -22,11 +24,13 @@ use rayon::prelude::*;
 /// let energy = add_per_particle(&mut force, |i| (i % 2 == 0).then_some((Vec3::X, 1.0)));
 /// assert_eq!((energy, force[2].x, force[3].x), (5_000.0, 1.0, 0.0));
 /// ```
-pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize) -> Option<(Vec3, f64)> + Sync) -> f64 {
+pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize) -> Option<(Vec3, f64)> + Sync + Copy) -> f64 {
     const PIECES: usize = 64;
     let piece = force.len().div_ceil(PIECES).max(4096);
     let mut energies = [0.0f64; PIECES];
+    let add = &add;
     force.par_chunks_mut(piece).zip(energies.par_iter_mut()).enumerate().for_each(|(k, (forces, energy))| {
+        let add = *add;
         // Summed in a local, not in `*energy`: a store and reload a particle would chain every
         // iteration through memory. The same additions in the same order, so the same sum.
         let mut sum = 0.0;
@@ -116,10 +120,11 @@ impl ForceField for Gravity {
         _channels: Channels<'_>,
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
-        out.energy += add_per_particle(&mut out.force[..p.len()], |i| {
-            self.species.contains(p.species[i]).then(|| {
-                let weight = self.weight(p.masses[i], p.radii[i]);
-                (weight, -weight.dot(p.positions[i]))
+        let (gravity, species, masses, radii, positions) = (*self, p.species, p.masses, p.radii, p.positions);
+        out.energy += add_per_particle(&mut out.force[..p.len()], move |i| {
+            gravity.species.contains(species[i]).then(|| {
+                let weight = gravity.weight(masses[i], radii[i]);
+                (weight, -weight.dot(positions[i]))
             })
         });
         Ok(())

@@ -521,8 +521,8 @@ impl Particles {
         &mut self,
         clear: bool,
         rotate_all: bool,
-        translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> Vec3 + Sync,
-        rotate: impl Fn(&mut Vec3, Vec3, f64) -> Vec3 + Sync,
+        translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> Vec3 + Sync + Copy,
+        rotate: impl Fn(&mut Vec3, Vec3, f64) -> Vec3 + Sync + Copy,
     ) -> Vec3 {
         use rayon::iter::Either;
         use rayon::prelude::*;
@@ -537,7 +537,12 @@ impl Particles {
         } else {
             Either::Right((0..translation.len()).into_par_iter().map(|_| None))
         };
-        let probe = translation.zip(rotation).map(|(((x, v), (f, inverse_m)), rotation)| {
+        let (translate, rotate) = (&translate, &rotate);
+        let probe = translation.zip(rotation).map(move |(((x, v), (f, inverse_m)), rotation)| {
+            // Local copies of the closures (and `clear`, captured by value), so the loops keep
+            // what they captured in registers: through a reference it is reloaded after every
+            // store to the arrays.
+            let (translate, rotate) = (*translate, *rotate);
             let mut probe = Vec3::ZERO;
             for (((x, v), f), &inverse_m) in x.iter_mut().zip(v.iter_mut()).zip(f.iter_mut()).zip(inverse_m) {
                 probe += translate(x, v, *f, inverse_m);
