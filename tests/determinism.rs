@@ -25,3 +25,55 @@ fn same_state_for_any_thread_count_and_run() {
     assert_eq!(one, run_hash(5), "a run outside a pool differs");
     assert_ne!(one, final_hash(1, 6), "another seed gives the same state");
 }
+
+/// 600 frictional spheres (every one rotates) falling onto each other in a closed box, with
+/// specular reflections at its faces; with `lambda` ≠ 0.5 the modified velocity-Verlet scheme
+/// (forces kept for the prediction), with `inner` the contacts on 3 inner steps (r-RESPA).
+fn falling_grains(lambda: f64, inner: bool) -> integrator::Simulation {
+    use dpdem::core::{Boundary, Domain, Gravity, PairField, ParticleInit, Particles, Reflection, Species};
+    use dpdem::core::{SpeciesSet, Vec3};
+    use dpdem::dem::{ContactLaw, DemKernel};
+    use rand::{RngExt, SeedableRng};
+    let law = ContactLaw::new(1.0e4, 0.4, 0.5).unwrap();
+    let kernel = DemKernel::new(1).unwrap().with_grains(Species(0), 1.0, 0.5, 0.5).unwrap().with_law_for_all(law);
+    let kernel = kernel.unwrap();
+    let dt = kernel.stable_time_step().unwrap();
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+    let mass = dpdem::dem::spring_dashpot::sphere_mass(0.5, 1.0).unwrap();
+    let mut p = Particles::new(1).unwrap();
+    for k in 0..600 {
+        let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
+        let x = Vec3::new(0.1 + 1.05 * i as f64, 0.1 + 1.05 * j as f64, 0.1 + 1.1 * l as f64);
+        let v = Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+        p.push(ParticleInit::new(Species(0), x).radius(0.5).mass(mass).velocity(v)).unwrap();
+    }
+    let domain = Domain::new(Vec3::ZERO, Vec3::new(12.0, 12.0, 10.0), [Boundary::Closed; 3]).unwrap();
+    let builder = integrator::Simulation::builder(p, domain)
+        .time_step(2.9 * dt)
+        .seed(2)
+        .lambda(lambda)
+        .reflect_at_closed_faces(Reflection::Specular)
+        .force(Gravity::new(-2.0 * Vec3::Z, SpeciesSet::ALL).unwrap());
+    let contacts = PairField::new(kernel).unwrap();
+    let builder =
+        if inner { builder.inner_steps(3).inner_force(contacts) } else { builder.time_step(dt).force(contacts) };
+    builder.build().unwrap()
+}
+
+#[test]
+fn a_run_is_its_steps_one_by_one_bit_for_bit() {
+    // Within `run` each step's closing half kick and the next one's opening kick and drift are
+    // one pass (so are r-RESPA's inner steps); stepping with `advance` does them apart.
+    for (lambda, inner) in [(0.5, false), (0.65, false), (0.5, true)] {
+        let (mut whole, mut stepped) = (falling_grains(lambda, inner), falling_grains(lambda, inner));
+        whole.run(400).unwrap();
+        for _ in 0..400 {
+            stepped.advance().unwrap();
+        }
+        let (a, b) = (whole.particles(), stepped.particles());
+        assert!(a.angular_velocities().iter().filter(|w| w.length() > 1e-6).count() > 300, "the grains turn");
+        assert!(whole.reflections() > 0, "some grains reached a face");
+        assert_eq!(a.state_hash(), b.state_hash(), "lambda {lambda}, inner steps {inner}");
+        assert_eq!(whole.potential_energy(), stepped.potential_energy());
+    }
+}

@@ -217,6 +217,7 @@ impl SimulationBuilder {
             energy: 0.0,
             virial: 0.0,
             forces_current: false,
+            started_next: false,
             first_step: self.start_step,
             stepping: std::time::Duration::ZERO,
             neighbor_time: std::time::Duration::ZERO,
@@ -289,6 +290,9 @@ pub struct Simulation {
     energy: f64,
     virial: f64,
     forces_current: bool,
+    /// Whether the opening half kick and drift of the next step are done (by the last pass of
+    /// the step before, within [`Simulation::run`]).
+    started_next: bool,
     /// The step the simulation started at.
     first_step: u64,
     /// Wall time in [`Simulation::advance`] and, of it, in neighbour updates.
@@ -364,8 +368,17 @@ impl Simulation {
     /// for work between the step's parallel loops instead of sleeping (one that found no work
     /// for 1 ms sleeps until the next step), which saves their wake-ups; results do not depend
     /// on it.
+    ///
+    /// Within the run, each step's closing half kick and the next step's opening half kick and
+    /// drift are one pass over the particles (the same arithmetic in the same order as
+    /// [`Simulation::advance`] step by step, so the same results); the run ends on a full step.
+    /// A blow-up error therefore comes with the particles as that pass left them, drifted.
     pub fn run(&mut self, steps: u64) -> Result<(), SimError> {
-        crate::awake::repeat_with_workers_awake(steps, || self.advance())
+        let mut left = steps;
+        crate::awake::repeat_with_workers_awake(steps, || {
+            left -= 1;
+            self.advance_timed(left > 0)
+        })
     }
 
     /// Where the wall time of the steps so far went: neighbour updates, each force field, and
@@ -400,13 +413,18 @@ impl Simulation {
     /// forces kick for half a step at each end, around n such inner steps of the inner
     /// fields; [`Particles::forces`] then holds the inner forces.
     pub fn advance(&mut self) -> Result<(), SimError> {
+        self.advance_timed(false)
+    }
+
+    /// One step, timed; with `more`, its last pass also starts the next step.
+    fn advance_timed(&mut self, more: bool) -> Result<(), SimError> {
         let started = std::time::Instant::now();
-        let result = self.advance_untimed();
+        let result = self.advance_untimed(more);
         self.stepping += started.elapsed();
         result
     }
 
-    fn advance_untimed(&mut self) -> Result<(), SimError> {
+    fn advance_untimed(&mut self, more: bool) -> Result<(), SimError> {
         if self.inner.active() {
             return self.advance_respa();
         }
@@ -416,12 +434,20 @@ impl Simulation {
         let dt = self.scheme.dt();
         // The modified scheme's predicted velocities need these forces; otherwise this is their
         // last use.
-        self.kick_and_drift(dt, !self.scheme.needs_prediction());
+        let clear = !self.scheme.needs_prediction();
+        if !std::mem::take(&mut self.started_next) {
+            self.kick_pass::<false, true>(dt, clear);
+        }
         self.step += 1;
         self.forces_current = false;
         self.update_neighbors()?;
         self.compute_forces()?;
-        let finite = self.kick_with_forces(0.5 * dt);
+        let finite = if more {
+            self.started_next = true;
+            self.kick_pass::<true, true>(dt, clear)
+        } else {
+            self.kick_pass::<true, false>(dt, clear)
+        };
         self.check_finite(finite)
     }
 
@@ -437,12 +463,16 @@ impl Simulation {
         let h = dt / self.inner.steps as f64;
         self.kick_outer(0.5 * dt);
         let mut finite = true;
-        for k in 1..=self.inner.steps as u64 {
-            self.kick_and_drift(h, true);
+        let n = self.inner.steps as u64;
+        // Each inner step's closing half kick and the next one's opening kick and drift are
+        // one pass.
+        self.kick_pass::<false, true>(h, true);
+        for k in 1..=n {
             self.forces_current = false;
             self.update_neighbors()?;
-            self.compute_inner((self.step * self.inner.steps as u64) + k)?;
-            finite &= self.kick_with_forces(0.5 * h);
+            self.compute_inner((self.step * n) + k)?;
+            finite &=
+                if k < n { self.kick_pass::<true, true>(h, true) } else { self.kick_pass::<true, false>(h, true) };
         }
         self.step += 1;
         self.compute_outer()?;
@@ -450,24 +480,58 @@ impl Simulation {
         self.check_finite(finite)
     }
 
-    /// v += `dt`/2 · f/m, x += `dt` v (and ω += `dt`/2 · T/I) with the particles' forces, then
-    /// the reflections at closed faces; `clear` zeroes the forces as they are read.
-    fn kick_and_drift(&mut self, dt: f64, clear: bool) {
+    /// One pass over the particles with their forces (and torques) for a step of length `dt`:
+    /// with `FINISH`, the closing half kick of the step that computed them, v += `dt`/2 · f/m
+    /// and ω += `dt`/2 · T/I, and the blow-up probe; with `START`, the opening half kick of the
+    /// next step and its drift, x += `dt` v, then the reflections at closed faces (`clear`
+    /// zeroes the forces and torques as they are read for the last time). Returns whether every
+    /// v, x and ω was finite after the closing kick (true without `FINISH`).
+    fn kick_pass<const FINISH: bool, const START: bool>(&mut self, dt: f64, clear: bool) -> bool {
         let half_dt = 0.5 * dt;
-        let kick_and_drift = |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
-            *v += (half_dt * inv_m) * f;
-            *x += dt * *v;
-            Vec3::ZERO
+        let translate = move |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
+            let dv = (half_dt * inv_m) * f;
+            let mut probe = Vec3::ZERO;
+            if FINISH {
+                *v += dv;
+                probe = non_finite_probe(*v) + non_finite_probe(*x);
+            }
+            if START {
+                *v += dv;
+                *x += dt * *v;
+            }
+            probe
         };
-        let spin = |w: &mut Vec3, t: Vec3, inv_i: f64| {
-            *w += (half_dt * inv_i) * t;
-            Vec3::ZERO
+        let spin = move |w: &mut Vec3, t: Vec3, inv_i: f64| {
+            let dw = (half_dt * inv_i) * t;
+            let mut probe = Vec3::ZERO;
+            if FINISH {
+                *w += dw;
+                probe = non_finite_probe(*w);
+            }
+            if START {
+                *w += dw;
+            }
+            probe
         };
         let dense = self.rotation_is_dense();
-        self.particles.update_motion(clear, dense, kick_and_drift, spin);
+        let mut finite = self.particles.update_motion(START && clear, dense, translate, spin) == Vec3::ZERO;
         if !dense {
-            self.kick_rotation(half_dt, false);
+            // Where few particles rotate, only those are visited, after the pass.
+            if FINISH {
+                finite &= self.kick_rotation(half_dt, false);
+            }
+            if START {
+                self.kick_rotation(half_dt, false);
+            }
         }
+        if START {
+            self.reflect_at_closed_faces();
+        }
+        finite
+    }
+
+    /// Reflects the particles that crossed a closed face (with a reflection rule).
+    fn reflect_at_closed_faces(&mut self) {
         if let Some(rule) = self.reflection {
             let domain = &self.domain;
             let (x, v, _, _) = self.particles.integration_arrays();
@@ -475,23 +539,6 @@ impl Simulation {
                 self.reflections += domain.reflect(x, v, rule) as u64;
             }
         }
-    }
-
-    /// v += `half_dt` · f/m and ω += `half_dt` · T/I with the particles' forces and torques, in
-    /// one pass where most particles rotate; returns whether every v, x and ω is finite.
-    fn kick_with_forces(&mut self, half_dt: f64) -> bool {
-        let kick = |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
-            *v += (half_dt * inv_m) * f;
-            non_finite_probe(*v) + non_finite_probe(*x)
-        };
-        let spin = |w: &mut Vec3, t: Vec3, inv_i: f64| {
-            *w += (half_dt * inv_i) * t;
-            non_finite_probe(*w)
-        };
-        let dense = self.rotation_is_dense();
-        let finite = self.particles.update_motion(false, dense, kick, spin) == Vec3::ZERO;
-        // Where few particles rotate, only those are visited, after the pass.
-        finite & (dense || self.kick_rotation(half_dt, false))
     }
 
     /// Whether so many particles rotate that the rotational kick visits every particle, in the
