@@ -161,6 +161,74 @@ impl ParticleView<'_> {
     }
 }
 
+/// The element-wise loops of [`Particles::update_motion`] over one piece, built for AVX2 too.
+mod motion {
+    use crate::Vec3;
+
+    /// Runs `work` built for AVX2 where `vector` (the CPU has it), else as it is. The loops
+    /// inlined into it do the same operations on each element either way (Rust does not fuse
+    /// multiply-adds), so the results have the same bits.
+    #[inline(always)]
+    pub(super) fn vectorized<R>(vector: bool, work: impl FnOnce() -> R) -> R {
+        #[cfg(target_arch = "x86_64")]
+        if vector {
+            // SAFETY: `vector` is true only where the CPU has AVX2 (lanes::avx2_available).
+            return unsafe { avx2(work) };
+        }
+        let _ = vector;
+        work()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn avx2<R>(work: impl FnOnce() -> R) -> R {
+        work()
+    }
+
+    /// `each(x[i], v[i], f[i], k[i])` for every particle of the piece, then f[i] = 0 with
+    /// `CLEAR`; whether every call returned true.
+    #[inline(always)]
+    pub(super) fn translate<const CLEAR: bool>(
+        x: &mut [Vec3],
+        v: &mut [Vec3],
+        f: &mut [Vec3],
+        k: &[f64],
+        each: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
+    ) -> bool {
+        let n = x.len().min(v.len()).min(f.len()).min(k.len());
+        let (x, v, f, k) = (&mut x[..n], &mut v[..n], &mut f[..n], &k[..n]);
+        let mut fine = true;
+        for i in 0..n {
+            fine &= each(&mut x[i], &mut v[i], f[i], k[i]);
+            if CLEAR {
+                f[i] = Vec3::ZERO;
+            }
+        }
+        fine
+    }
+
+    /// `each(w[i], t[i], k[i])` for every particle of the piece, then t[i] = 0 with `CLEAR`;
+    /// whether every call returned true.
+    #[inline(always)]
+    pub(super) fn rotate<const CLEAR: bool>(
+        w: &mut [Vec3],
+        t: &mut [Vec3],
+        k: &[f64],
+        each: impl Fn(&mut Vec3, Vec3, f64) -> bool,
+    ) -> bool {
+        let n = w.len().min(t.len()).min(k.len());
+        let (w, t, k) = (&mut w[..n], &mut t[..n], &k[..n]);
+        let mut fine = true;
+        for i in 0..n {
+            fine &= each(&mut w[i], t[i], k[i]);
+            if CLEAR {
+                t[i] = Vec3::ZERO;
+            }
+        }
+        fine
+    }
+}
+
 /// The rotational state an integrator advances ([`Particles::rotation_arrays`]): per particle
 /// (empty when nothing rotates) the angular velocity, torque and inverse moment of inertia (0:
 /// does not rotate), and the particles that do rotate.
@@ -513,7 +581,7 @@ impl Particles {
     /// One parallel pass over the particles for an integrator: calls `translate(position,
     /// velocity, force, inverse mass)` for every particle and, with `rotate_all` (where
     /// particles rotate), `rotate(angular velocity, torque, inverse moment of inertia)` too;
-    /// returns the sum of what the calls return (a blow-up probe, see the integrator). With
+    /// returns whether every call returned true (a blow-up check, see the integrator). With
     /// `clear`, each force (and, with the rotation, torque) is read for the last time and set
     /// to zero in the same pass (for a first half kick and drift when the next forces do not
     /// need the old ones; a re-sort before the next evaluation then does not move the zeros).
@@ -521,9 +589,9 @@ impl Particles {
         &mut self,
         clear: bool,
         rotate_all: bool,
-        translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> Vec3 + Sync + Copy,
-        rotate: impl Fn(&mut Vec3, Vec3, f64) -> Vec3 + Sync + Copy,
-    ) -> Vec3 {
+        translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool + Sync + Copy,
+        rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool + Sync + Copy,
+    ) -> bool {
         use rayon::iter::Either;
         use rayon::prelude::*;
         const C: usize = GATHER_CHUNK;
@@ -538,32 +606,30 @@ impl Particles {
             Either::Right((0..translation.len()).into_par_iter().map(|_| None))
         };
         let (translate, rotate) = (&translate, &rotate);
-        let probe = translation.zip(rotation).map(move |(((x, v), (f, inverse_m)), rotation)| {
+        let vector = crate::lanes::avx2_available();
+        let fine = translation.zip(rotation).map(move |(((x, v), (f, inverse_m)), rotation)| {
             // Local copies of the closures (and `clear`, captured by value), so the loops keep
             // what they captured in registers: through a reference it is reloaded after every
             // store to the arrays.
             let (translate, rotate) = (*translate, *rotate);
-            let mut probe = Vec3::ZERO;
-            for (((x, v), f), &inverse_m) in x.iter_mut().zip(v.iter_mut()).zip(f.iter_mut()).zip(inverse_m) {
-                probe += translate(x, v, *f, inverse_m);
-                if clear {
-                    *f = Vec3::ZERO;
+            motion::vectorized(vector, move || {
+                let mut fine = match clear {
+                    true => motion::translate::<true>(x, v, f, inverse_m, translate),
+                    false => motion::translate::<false>(x, v, f, inverse_m, translate),
+                };
+                if let Some((w, (t, inverse_i))) = rotation {
+                    fine &= match clear {
+                        true => motion::rotate::<true>(w, t, inverse_i, rotate),
+                        false => motion::rotate::<false>(w, t, inverse_i, rotate),
+                    };
                 }
-            }
-            if let Some((w, (t, inverse_i))) = rotation {
-                for ((w, t), &inverse_i) in w.iter_mut().zip(t.iter_mut()).zip(inverse_i) {
-                    probe += rotate(w, *t, inverse_i);
-                    if clear {
-                        *t = Vec3::ZERO;
-                    }
-                }
-            }
-            probe
+                fine
+            })
         });
-        let probe = probe.reduce(|| Vec3::ZERO, |a, b| a + b);
+        let fine = fine.reduce(|| true, |a, b| a & b);
         self.forces_cleared |= clear;
         self.torques_cleared |= clear && rotate_all;
-        probe
+        fine
     }
 
     /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
@@ -928,20 +994,21 @@ mod tests {
         write_forces(&mut p);
         // The update sees each particle's own force; then every force is zero, also after a
         // re-sort. An update that keeps the forces leaves them as they were.
-        let spin = |_: &mut Vec3, _: Vec3, _: f64| Vec3::ZERO;
-        p.update_motion(false, true, |_, _, _, _| Vec3::ZERO, spin);
+        let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
+        assert!(p.update_motion(false, true, |_, _, _, _| true, spin));
         assert_eq!(p.forces()[1], by_id(1));
-        let probe = p.update_motion(
+        // The pass reports whether every call returned true: here all but particle 1's.
+        let fine = p.update_motion(
             true,
             true,
             |x, v, f, inverse_mass| {
                 *v = f * inverse_mass;
                 *x += Vec3::ONE;
-                Vec3::X
+                f != by_id(1)
             },
             spin,
         );
-        assert_eq!(probe, Vec3::new(3.0, 0.0, 0.0), "one probe a particle, summed");
+        assert!(!fine, "one call returned false");
         assert_eq!(p.velocities()[2], by_id(2) / 3.0);
         assert_eq!(p.positions()[1], Vec3::splat(2.0));
         p.permute(&[1, 2, 0]);
@@ -1067,16 +1134,16 @@ mod tests {
                 *t = torque_of(id);
             }
         };
+        // Each call reports whether its particle is not the one of id 8,500 (in the third piece).
         let spin = |w: &mut Vec3, t: Vec3, inverse_i: f64| {
             *w = t * inverse_i;
-            Vec3::Z
+            t.y != 8_500.0
         };
         let inverse_i = p.inverse_inertias()[0];
         for rotate_all in [false, true] {
             write_torques(&mut p);
-            let probe = p.update_motion(true, rotate_all, |_, _, _, _| Vec3::X, spin);
-            let turned = if rotate_all { 9_000.0 } else { 0.0 };
-            assert_eq!(probe, Vec3::new(9_000.0, 0.0, turned));
+            let fine = p.update_motion(true, rotate_all, |_, _, _, _| true, spin);
+            assert_eq!(fine, !rotate_all, "the rotation ran (and saw id 8,500) only with rotate_all");
             // Without the rotation the torques stay, and a re-sort moves them with their ids.
             p.permute(&(0..9_000).rev().collect::<Vec<u32>>());
             for i in [0, 4_095, 4_096, 8_999] {
@@ -1086,6 +1153,34 @@ mod tests {
                 assert_eq!(t, if rotate_all { Vec3::ZERO } else { torque_of(id) }, "particle {id}");
             }
         }
+    }
+
+    #[test]
+    fn the_vector_build_of_the_motion_loops_gives_the_same_bits() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut random = || Vec3::new(rng.random(), rng.random::<f64>() - 0.5, 1e3 * rng.random::<f64>());
+        let n = 1_003; // not a multiple of any lane count
+        let (x0, v0, f0): (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) = (0..n).map(|_| (random(), random(), random())).collect();
+        let k: Vec<f64> = (0..n).map(|i| 1.0 / (1.0 + i as f64 / 7.0)).collect();
+        let kick = |x: &mut Vec3, v: &mut Vec3, f: Vec3, k: f64| {
+            let dv = (0.013 * k) * f;
+            *v += dv;
+            let fine = *v * 0.0 + *x * 0.0 == Vec3::ZERO;
+            *v += dv;
+            *x += 0.026 * *v;
+            fine
+        };
+        let run = |vector: bool| {
+            let (mut x, mut v, mut f) = (x0.clone(), v0.clone(), f0.clone());
+            let fine = motion::vectorized(vector, || motion::translate::<true>(&mut x, &mut v, &mut f, &k, kick));
+            (fine, x, v, f)
+        };
+        let bits = |a: &[Vec3]| a.iter().flat_map(|v| v.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+        let (plain, vector) = (run(false), run(crate::lanes::avx2_available()));
+        assert!(plain.0 && vector.0);
+        assert_eq!((bits(&plain.1), bits(&plain.2)), (bits(&vector.1), bits(&vector.2)));
+        assert!(plain.3.iter().chain(&vector.3).all(|&f| f == Vec3::ZERO));
     }
 
     #[test]

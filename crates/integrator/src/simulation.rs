@@ -490,31 +490,31 @@ impl Simulation {
         let half_dt = 0.5 * dt;
         let translate = move |x: &mut Vec3, v: &mut Vec3, f: Vec3, inv_m: f64| {
             let dv = (half_dt * inv_m) * f;
-            let mut probe = Vec3::ZERO;
+            let mut finite = true;
             if FINISH {
                 *v += dv;
-                probe = non_finite_probe(*v) + non_finite_probe(*x);
+                finite = non_finite_probe(*v) + non_finite_probe(*x) == Vec3::ZERO;
             }
             if START {
                 *v += dv;
                 *x += dt * *v;
             }
-            probe
+            finite
         };
         let spin = move |w: &mut Vec3, t: Vec3, inv_i: f64| {
             let dw = (half_dt * inv_i) * t;
-            let mut probe = Vec3::ZERO;
+            let mut finite = true;
             if FINISH {
                 *w += dw;
-                probe = non_finite_probe(*w);
+                finite = non_finite_probe(*w) == Vec3::ZERO;
             }
             if START {
                 *w += dw;
             }
-            probe
+            finite
         };
         let dense = self.rotation_is_dense();
-        let mut finite = self.particles.update_motion(START && clear, dense, translate, spin) == Vec3::ZERO;
+        let mut finite = self.particles.update_motion(START && clear, dense, translate, spin);
         if !dense {
             // Where few particles rotate, only those are visited, after the pass.
             if FINISH {
