@@ -88,7 +88,7 @@ pub(crate) struct PairHistory<H> {
     first_of_id: Vec<u32>,
 }
 
-impl<H: Copy + Default + PartialEq> PairHistory<H> {
+impl<H: Copy + Default + PartialEq + Send + Sync> PairHistory<H> {
     /// Prepares evaluation of `step` over `list` (storage ids `ids`), moving every stored contact
     /// to its slot in `list` if the list was rebuilt since the last evaluation.
     pub(crate) fn begin(&mut self, step: u64, list: &PairList, ids: &[u32]) {
@@ -108,15 +108,19 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         self.current.iter_mut().for_each(Vec::clear);
     }
 
-    /// Aligns the committed states with the slots of the rebuilt `list`.
+    /// Aligns the committed states with the slots of the rebuilt `list`, the blocks in
+    /// parallel (each writes its own contacts and its own range of keys; the result does not
+    /// depend on the thread count).
     fn realign(&mut self, list: &PairList, ids: &[u32]) {
+        use rayon::prelude::*;
         let mut active = std::mem::take(&mut self.scratch);
         active.clear();
         match self.restored.take() {
             Some(restored) => active.extend(restored),
             None => active.extend(self.committed_entries()),
         }
-        active.sort_unstable_by_key(|&(k, _)| k);
+        // The keys are distinct (one entry a pair), so any sort gives this one order.
+        active.par_sort_unstable_by_key(|&(k, _)| k);
         // Sorted by key, the contacts are grouped by their lower id: a pair's state is looked for
         // among the few contacts of its lower id (ids are below the particle count), not by a
         // binary search over all of them.
@@ -138,20 +142,31 @@ impl<H: Copy + Default + PartialEq> PairHistory<H> {
         };
         let n = list.particle_count();
         let blocks = n.div_ceil(PairList::BLOCK);
+        let rows = |b: usize| b * PairList::BLOCK..((b + 1) * PairList::BLOCK).min(n);
+        // Block b's slots are one range of the list, so of the keys: cut them there.
         self.keys.clear();
+        self.keys.resize(list.partners().len(), 0);
+        let mut pieces = Vec::with_capacity(blocks);
+        let mut rest = &mut self.keys[..];
+        for b in 0..blocks {
+            let slots = list.row(rows(b).start).start..list.row(rows(b).end - 1).end;
+            let (piece, tail) = std::mem::take(&mut rest).split_at_mut(slots.len());
+            pieces.push((slots.start, piece));
+            rest = tail;
+        }
         self.committed.resize_with(blocks, Vec::new);
-        for (b, contacts) in self.committed.iter_mut().enumerate() {
+        self.committed.par_iter_mut().zip(pieces).enumerate().for_each(|(b, (contacts, (first, keys)))| {
             contacts.clear();
-            for i in b * PairList::BLOCK..((b + 1) * PairList::BLOCK).min(n) {
-                for &j in &list.partners()[list.row(i)] {
-                    let k = key(ids[i], ids[j as usize]);
+            for i in rows(b) {
+                for slot in list.row(i) {
+                    let k = key(ids[i], ids[list.partners()[slot] as usize]);
                     if let Ok(pos) = find(k) {
-                        contacts.push((self.keys.len() as u32, active[pos].1));
+                        contacts.push((slot as u32, active[pos].1));
                     }
-                    self.keys.push(k);
+                    keys[slot - first] = k;
                 }
             }
-        }
+        });
         self.stamp = list.stamp();
         self.scratch = active;
         self.first_of_id = first_of_id;
