@@ -185,44 +185,35 @@ mod motion {
         work()
     }
 
-    /// `each(x[i], v[i], f[i], k[i])` for every particle of the piece, then f[i] = 0 with
-    /// `CLEAR`; whether every call returned true.
+    /// `each(state, push, k)` for the states and the entries of `push` and `k` in step, each
+    /// push zeroed after its call with `clear`; whether every call returned true.
     #[inline(always)]
-    pub(super) fn translate<const CLEAR: bool>(
-        x: &mut [Vec3],
-        v: &mut [Vec3],
-        f: &mut [Vec3],
+    pub(super) fn update<S>(
+        clear: bool,
+        states: impl Iterator<Item = S>,
+        push: &mut [Vec3],
         k: &[f64],
-        each: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
+        each: impl Fn(S, Vec3, f64) -> bool,
     ) -> bool {
-        let n = x.len().min(v.len()).min(f.len()).min(k.len());
-        let (x, v, f, k) = (&mut x[..n], &mut v[..n], &mut f[..n], &k[..n]);
-        let mut fine = true;
-        for i in 0..n {
-            fine &= each(&mut x[i], &mut v[i], f[i], k[i]);
-            if CLEAR {
-                f[i] = Vec3::ZERO;
-            }
+        match clear {
+            true => update_clearing::<S, true>(states, push, k, each),
+            false => update_clearing::<S, false>(states, push, k, each),
         }
-        fine
     }
 
-    /// `each(w[i], t[i], k[i])` for every particle of the piece, then t[i] = 0 with `CLEAR`;
-    /// whether every call returned true.
+    /// [`update`] with `clear` fixed, so the compiler vectorises each form.
     #[inline(always)]
-    pub(super) fn rotate<const CLEAR: bool>(
-        w: &mut [Vec3],
-        t: &mut [Vec3],
+    fn update_clearing<S, const CLEAR: bool>(
+        states: impl Iterator<Item = S>,
+        push: &mut [Vec3],
         k: &[f64],
-        each: impl Fn(&mut Vec3, Vec3, f64) -> bool,
+        each: impl Fn(S, Vec3, f64) -> bool,
     ) -> bool {
-        let n = w.len().min(t.len()).min(k.len());
-        let (w, t, k) = (&mut w[..n], &mut t[..n], &k[..n]);
         let mut fine = true;
-        for i in 0..n {
-            fine &= each(&mut w[i], t[i], k[i]);
+        for ((state, push), &k) in states.zip(push.iter_mut()).zip(k) {
+            fine &= each(state, *push, k);
             if CLEAR {
-                t[i] = Vec3::ZERO;
+                *push = Vec3::ZERO;
             }
         }
         fine
@@ -613,15 +604,10 @@ impl Particles {
             // store to the arrays.
             let (translate, rotate) = (*translate, *rotate);
             motion::vectorized(vector, move || {
-                let mut fine = match clear {
-                    true => motion::translate::<true>(x, v, f, inverse_m, translate),
-                    false => motion::translate::<false>(x, v, f, inverse_m, translate),
-                };
+                let moving = x.iter_mut().zip(v.iter_mut());
+                let mut fine = motion::update(clear, moving, f, inverse_m, |(x, v), f, k| translate(x, v, f, k));
                 if let Some((w, (t, inverse_i))) = rotation {
-                    fine &= match clear {
-                        true => motion::rotate::<true>(w, t, inverse_i, rotate),
-                        false => motion::rotate::<false>(w, t, inverse_i, rotate),
-                    };
+                    fine &= motion::update(clear, w.iter_mut(), t, inverse_i, rotate);
                 }
                 fine
             })
@@ -1173,7 +1159,10 @@ mod tests {
         };
         let run = |vector: bool| {
             let (mut x, mut v, mut f) = (x0.clone(), v0.clone(), f0.clone());
-            let fine = motion::vectorized(vector, || motion::translate::<true>(&mut x, &mut v, &mut f, &k, kick));
+            let moving = x.iter_mut().zip(v.iter_mut());
+            let fine = motion::vectorized(vector, || {
+                motion::update(true, moving, &mut f, &k, |(x, v), f, k| kick(x, v, f, k))
+            });
             (fine, x, v, f)
         };
         let bits = |a: &[Vec3]| a.iter().flat_map(|v| v.to_array().map(f64::to_bits)).collect::<Vec<_>>();
