@@ -97,8 +97,20 @@ for line in open(sys.argv[1]):
     elif len(f) > 5:
         memory[(case, n, threads)] = float(f[5])
 med = {k: statistics.median(v) for k, v in runs.items()}
-print("| case (@skin) | N | threads | LAMMPS Mparticle-steps/s | dpdem Mparticle-steps/s | ratio | runs |")
-print("|---|---|---|---|---|---|---|")
+
+
+def paired(case, n, threads):
+    """Median over the repeats of dpdem's speed over LAMMPS's best form in the same repeat (the
+    k-th run of each code belongs to repeat k; runs of one repeat are minutes apart, so a
+    machine whose speed drifts over the session moves both sides of each ratio alike)."""
+    ours = runs.get((case, n, threads, "dpdem"), [])
+    forms = [v for (c, nn, t, code), v in runs.items() if (c, nn, t) == (case, n, threads) and code.startswith("lammps")]
+    ratios = [x / max(f[k] for f in forms if len(f) > k) for k, x in enumerate(ours) if any(len(f) > k for f in forms)]
+    return ratios
+
+
+print("| case (@skin) | N | threads | LAMMPS Mparticle-steps/s | dpdem Mparticle-steps/s | ratio | ratio within repeats: median (each) | runs |")
+print("|---|---|---|---|---|---|---|---|")
 for (case, n, threads) in sorted({k[:3] for k in med}, key=lambda k: (not k[0].startswith("dpd"), k[1], k[0], k[2])):
     lammps = [(code, v) for (c, nn, t, code), v in med.items() if (c, nn, t) == (case, n, threads) and code.startswith("lammps")]
     code, best = max(lammps, key=lambda cv: cv[1])
@@ -106,7 +118,9 @@ for (case, n, threads) in sorted({k[:3] for k in med}, key=lambda k: (not k[0].s
     ratio = f"{ours / best:.2f}x" if ours else "n/a"
     label = f"{best:.3f} ({code.replace('lammps-', '') if '-' in code else ('dpd/omp' if case.startswith('dpd') else 'serial')})"
     count = len(runs[(case, n, threads, code)])
-    print(f"| {case} | {n} | {threads} | {label} | {ours:.3f} |" if ours else f"| {case} | {n} | {threads} | {label} | no run |", ratio, f"| {count} |")
+    within = paired(case, n, threads)
+    within = f"{statistics.median(within):.2f}x ({' / '.join(f'{r:.2f}' for r in within)})" if within else "n/a"
+    print(f"| {case} | {n} | {threads} | {label} | {ours:.3f} |" if ours else f"| {case} | {n} | {threads} | {label} | no run |", ratio, f"| {within} | {count} |")
 print()
 print("Each code at its best skin:")
 print()
