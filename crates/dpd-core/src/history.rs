@@ -12,6 +12,7 @@
 //! equal to `Default::default()` means "no contact" and is not stored.
 
 use crate::neighbor::PairList;
+use crate::sweep::DisjointWrites;
 
 /// One stored contact: the stable ids (`low` < `high`) and the state. Serialisable (serde) for
 /// checkpoints.
@@ -142,28 +143,21 @@ impl<H: Copy + Default + PartialEq + Send + Sync> PairHistory<H> {
         };
         let n = list.particle_count();
         let blocks = n.div_ceil(PairList::BLOCK);
-        let rows = |b: usize| b * PairList::BLOCK..((b + 1) * PairList::BLOCK).min(n);
-        // Block b's slots are one range of the list, so of the keys: cut them there.
         self.keys.clear();
         self.keys.resize(list.partners().len(), 0);
-        let mut pieces = Vec::with_capacity(blocks);
-        let mut rest = &mut self.keys[..];
-        for b in 0..blocks {
-            let slots = list.row(rows(b).start).start..list.row(rows(b).end - 1).end;
-            let (piece, tail) = std::mem::take(&mut rest).split_at_mut(slots.len());
-            pieces.push((slots.start, piece));
-            rest = tail;
-        }
+        let keys = DisjointWrites::new(&mut self.keys);
         self.committed.resize_with(blocks, Vec::new);
-        self.committed.par_iter_mut().zip(pieces).enumerate().for_each(|(b, (contacts, (first, keys)))| {
+        self.committed.par_iter_mut().enumerate().for_each(|(b, contacts)| {
             contacts.clear();
-            for i in rows(b) {
+            for i in b * PairList::BLOCK..((b + 1) * PairList::BLOCK).min(n) {
                 for slot in list.row(i) {
                     let k = key(ids[i], ids[list.partners()[slot] as usize]);
                     if let Ok(pos) = find(k) {
                         contacts.push((slot as u32, active[pos].1));
                     }
-                    keys[slot - first] = k;
+                    // SAFETY: a slot is below the partner count, the keys' length, and belongs
+                    // to one row, so to one block: no two blocks write one key.
+                    unsafe { keys.update(slot, |key| *key = k) };
                 }
             }
         });
