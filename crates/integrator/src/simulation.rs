@@ -593,6 +593,7 @@ impl Simulation {
     /// finite. Where few particles rotate (grains in a fluid) only those are visited; the
     /// others' ω would not change (I⁻¹ = 0).
     fn kick_rotation(&mut self, half_dt: f64, outer: bool) -> bool {
+        let dense = self.rotation_is_dense();
         let RotationArrays { angular_velocities: w, torques, inverse_inertias: inv_i, spinning_ids, index_of_id } =
             self.particles.rotation_arrays();
         let t = if outer { &self.inner.outer_torque[..] } else { torques };
@@ -600,7 +601,7 @@ impl Simulation {
             // The outer fields exert no torque (their buffer is kept empty).
             return true;
         }
-        if spinning_ids.len() * SPARSE_SPIN_FRACTION < w.len() {
+        if !dense {
             let mut probe = Vec3::ZERO;
             for &id in spinning_ids {
                 let i = index_of_id[id as usize] as usize;
