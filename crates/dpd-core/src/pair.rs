@@ -280,8 +280,9 @@ pub fn evaluate_one_by_one<K: PairKernel>(
 ///
 /// Work follows the pair list's schedule ([`crate::PairList::phase`]): fixed blocks of rows,
 /// grouped in phases whose blocks touch disjoint particles. Blocks of a phase run in parallel and
-/// scatter reactions directly; every particle receives its contributions in the same order for
-/// any thread count, and energy and virial are reduced in block order. Results are therefore
+/// scatter reactions directly, and a block of a later phase starts as soon as the earlier blocks
+/// that may share a particle with it are done; every particle receives its contributions in the
+/// same order (phase by phase) for any thread count, and energy and virial are reduced in block order. Results are therefore
 /// bitwise identical for 1 or many threads.
 pub struct PairField<K: PairKernel> {
     kernel: K,
@@ -295,6 +296,8 @@ pub struct PairField<K: PairKernel> {
     /// lookup).
     uniform_cutoff_squared: Option<f64>,
     block_sums: Vec<[f64; 2]>,
+    /// Which blocks of the current sweep have finished (scratch of the parallel schedule).
+    block_marks: crate::phase::BlockMarks,
     history: PairHistory<K::History>,
 }
 
@@ -383,6 +386,7 @@ impl<K: PairKernel> PairField<K> {
             cutoff_squared,
             uniform_cutoff_squared,
             block_sums: Vec::new(),
+            block_marks: Default::default(),
             history: PairHistory::default(),
         })
     }
@@ -487,12 +491,12 @@ impl<K: PairKernel> ForceField for PairField<K> {
             current: DisjointWrites::new(slots.current),
         };
         let sums = DisjointWrites::new(&mut self.block_sums);
-        // SAFETY: the blocks of one phase share no particle (the list's schedule), and each
-        // block writes only its own entry of the sums.
+        // SAFETY: blocks that run at the same time share no particle (those of one phase by the
+        // list's schedule; one of a later phase starts only after the earlier blocks that may
+        // share a particle with it, `run_schedule`), and each block writes only its own entry
+        // of the sums.
         let run_block = |block: usize| unsafe { sums.update(block, |s| *s = sweep.block(block)) };
-        for phase in 0..list.phase_count() {
-            crate::phase::run_blocks(list.phase(phase), &run_block);
-        }
+        crate::phase::run_schedule(list, &mut self.block_marks, &run_block);
         for s in &self.block_sums {
             out.energy += s[0];
             out.virial += s[1];

@@ -190,8 +190,8 @@ impl<K: PairKernel> Sweep<'_, K> {
     /// Evaluates every pair of the rows of block `block` and returns its [energy, virial].
     ///
     /// # Safety
-    /// No block that shares a particle with this one (a phase of the list's schedule guarantees
-    /// it) may run at the same time.
+    /// No block that shares a particle with this one may run at the same time (the list's
+    /// schedule, run by `phase::run_schedule`, guarantees it).
     pub(crate) unsafe fn block(&self, block: usize) -> [f64; 2] {
         // SAFETY: forwarded from the caller.
         unsafe {

@@ -29,8 +29,10 @@ pub struct PairList {
     long_rows: bool,
     /// Bit i of word i / 64: row i is direct ([`PairList::is_direct`]).
     direct: Vec<u64>,
-    /// Reused buffers of the schedule builder (not part of the list's value).
+    /// What each block touches, as two intervals of particle indices (see `finish`): a function
+    /// of the rows, so not compared by `==`, and kept for [`crate::phase::Schedule::may_share`].
     touched: Vec<[(u32, u32); 2]>,
+    /// A reused buffer of the schedule builder (not part of the list's value).
     phases: Vec<Vec<u32>>,
 }
 
@@ -213,17 +215,10 @@ impl PairList {
             .collect_into_vec(&mut touched);
         // Greedy phases: a block joins the first phase none of whose blocks it overlaps. The
         // per-phase lists are reused from the last build; `used` of them are live.
-        let overlap = |a: (u32, u32), b: (u32, u32)| a.0 <= b.1 && b.0 <= a.1;
         let mut phases = std::mem::take(&mut self.phases);
         let mut used = 0;
         for b in 0..blocks {
-            let mine = touched[b];
-            let free = |phase: &Vec<u32>| {
-                phase.iter().all(|&o| {
-                    let other = touched[o as usize];
-                    mine.iter().all(|&m| other.iter().all(|&t| !overlap(m, t)))
-                })
-            };
+            let free = |phase: &Vec<u32>| phase.iter().all(|&o| !intervals_meet(&touched[b], &touched[o as usize]));
             match phases[..used].iter().position(free) {
                 Some(p) => phases[p].push(b as u32),
                 None => {
@@ -245,6 +240,30 @@ impl PairList {
         }
         self.touched = touched;
         self.phases = phases;
+    }
+}
+
+/// Whether any interval of one block's [`block_reach`] meets any of another's (empty intervals,
+/// (MAX, 0), meet none).
+fn intervals_meet(a: &[(u32, u32); 2], b: &[(u32, u32); 2]) -> bool {
+    a.iter().any(|&(a0, a1)| b.iter().any(|&(b0, b1)| a0 <= b1 && b0 <= a1))
+}
+
+impl crate::phase::Schedule for PairList {
+    fn phase_count(&self) -> usize {
+        PairList::phase_count(self)
+    }
+
+    fn phase(&self, p: usize) -> &[u32] {
+        PairList::phase(self, p)
+    }
+
+    fn block_count(&self) -> usize {
+        self.touched.len()
+    }
+
+    fn may_share(&self, a: usize, b: usize) -> bool {
+        intervals_meet(&self.touched[a], &self.touched[b])
     }
 }
 
