@@ -141,24 +141,19 @@ mod x86 {
         }
     }
 
-    /// The memory of up to `L::LANES` contacts in lanes (the rest: none).
+    /// The memory of 1 to `L::LANES` contacts in lanes (lanes past them repeat the last one's,
+    /// which is not used), put together in registers.
     #[inline(always)]
     fn gather_memory<L: Lanes>(histories: &[ContactHistory]) -> Memory<L> {
-        let mut columns = [[0.0; MAX_LANES]; 5];
-        let mut known = 0;
-        for (l, h) in histories.iter().enumerate() {
-            let d = h.displacement;
-            (columns[0][l], columns[1][l], columns[2][l]) = (d.x, d.y, d.z);
-            columns[3][l] = h.previous_approach.unwrap_or(0.0);
-            columns[4][l] = h.previous_normal_force;
-            known |= u32::from(h.previous_approach.is_some()) << l;
-        }
-        let lanes = |k: usize| L::load(&columns[k], 0);
+        let last = histories.len() - 1;
+        let h = |l: usize| &histories[l.min(last)];
+        let known = (0..histories.len()).fold(0, |bits, l| bits | u32::from(h(l).previous_approach.is_some()) << l);
+        let displacement = |c: usize| L::from_fn(|l| h(l).displacement[c]);
         Memory {
-            displacement: V3::new(lanes(0), lanes(1), lanes(2)),
+            displacement: V3::new(displacement(0), displacement(1), displacement(2)),
             has_previous: L::from_bits(known),
-            previous_approach: lanes(3),
-            previous_normal_force: lanes(4),
+            previous_approach: L::from_fn(|l| h(l).previous_approach.unwrap_or(0.0)),
+            previous_normal_force: L::from_fn(|l| h(l).previous_normal_force),
         }
     }
 

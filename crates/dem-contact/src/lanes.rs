@@ -120,6 +120,9 @@ pub(crate) trait Lanes: Real {
     /// # Panics
     /// If `values` is shorter than `start + LANES`.
     fn store(self, values: &mut [f64], start: usize);
+    /// Lane l holds `value(l)`, put together in registers (a value stored lane by lane and then
+    /// loaded whole would wait for the stores: they cannot be forwarded to a wider load).
+    fn from_fn(value: impl Fn(usize) -> f64) -> Self;
     /// Whether each lane of `mask` is true, as bits 0 to LANES − 1.
     fn bits(mask: Self::Mask) -> u32;
     /// Truth values from bits 0 to LANES − 1 of `bits`.
@@ -188,6 +191,12 @@ mod avx {
             let lanes = &mut values[start..start + 4];
             // SAFETY: AVX is there (see the type); the four places exist (checked above).
             unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), self.0) };
+        }
+
+        #[inline(always)]
+        fn from_fn(value: impl Fn(usize) -> f64) -> Self {
+            // SAFETY: AVX is there (see the type).
+            Self(unsafe { _mm256_setr_pd(value(0), value(1), value(2), value(3)) })
         }
 
         #[inline(always)]
@@ -413,6 +422,13 @@ mod avx512 {
             let lanes = &mut values[start..start + 8];
             // SAFETY: AVX-512F is there (see the type); the eight places exist (checked above).
             unsafe { _mm512_storeu_pd(lanes.as_mut_ptr(), self.0) };
+        }
+
+        #[inline(always)]
+        fn from_fn(value: impl Fn(usize) -> f64) -> Self {
+            let v = |l| value(l);
+            // SAFETY: AVX-512F is there (see the type).
+            Self(unsafe { _mm512_setr_pd(v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7)) })
         }
 
         #[inline(always)]
