@@ -3,33 +3,21 @@
 # MPI ranks, then dpdem on 1 and 2 threads, back to back, and takes each dpdem run's ratio to
 # the LAMMPS run of the same round and thread count. Prints each code's median and the median
 # (and each round's) ratio. On a VM whose speed drifts by 2x within minutes, a round's runs are
-# seconds apart, where run.sh's repeats are minutes apart. Not part of CI; needs the LAMMPS
-# build that run.sh makes (it calls run.sh's recipe the same way if missing).
+# seconds apart, where run.sh's repeats are minutes apart. Not part of CI; LAMMPS is built on
+# first use as for run.sh (benches/compare/lammps.sh).
 #
 #   benches/compare/chute_rounds.sh [rounds]        (default 10)
 #
-# Environment: LAMMPS_BUILD_DIR (default target/lammps), LAMMPS_RECIPE (as run.sh).
+# Environment: LAMMPS_BUILD_DIR and LAMMPS_RECIPE, as benches/compare/lammps.sh says.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-ROOT=$(pwd)
 ROUNDS=${1:-10}
-BUILD=${LAMMPS_BUILD_DIR:-$ROOT/target/lammps}
-RECIPE=${LAMMPS_RECIPE:-$ROOT/../shared/lammps/build.sh}
-LMP=$BUILD/cmake-build/lmp
-OUT=$ROOT/target/compare
-mkdir -p "$OUT"
-if [ ! -x "$LMP" ]; then
-  [ -f "$RECIPE" ] || { echo "no LAMMPS at $LMP and no build recipe at $RECIPE (set LAMMPS_RECIPE)" >&2; exit 1; }
-  echo "building LAMMPS with DPD-BASIC, GRANULAR and OPENMP into $BUILD ..." >&2
-  LAMMPS_BUILD_DIR=$BUILD bash "$RECIPE" > "$OUT/lammps-build.log" 2>&1
-fi
+source benches/compare/lammps.sh
 cargo build --release --example compare_chute >&2
-DATA=$(ls -d "$BUILD"/lammps-*/bench | head -1)/data.chute
+DATA=$CHUTE/data.chute
 args=(-in "$ROOT/benches/compare/in.chute" -var data "$DATA" -var neq 10 -var nrun 1000 -screen none)
 results=$OUT/chute_rounds.txt
 : > "$results"
-# Million particle-steps per second of the timed run of a LAMMPS log.
-lammps_mps() { awk '/^Loop time of/ { t = $4; steps = $9; n = $12 } END { printf "%.4f\n", n * steps / t / 1e6 }' "$1"; }
 dpdem_mps() {
   "$ROOT/target/release/examples/compare_chute" --data "$DATA" --threads "$1" --equilibrate 10 --steps 1000 2>/dev/null \
     | python3 -c "import json,sys; print(round(json.load(sys.stdin)['mps'], 4))"

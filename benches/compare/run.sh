@@ -5,32 +5,14 @@
 #
 #   benches/compare/run.sh [repeats]        (default 3)
 #
-# Environment: LAMMPS_BUILD_DIR (default target/lammps), LAMMPS_RECIPE (default
-# ../shared/lammps/build.sh, the rebuild of Debian's LAMMPS with DPD-BASIC and OPENMP).
+# Environment: LAMMPS_BUILD_DIR and LAMMPS_RECIPE, as benches/compare/lammps.sh says.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-ROOT=$(pwd)
 REPEATS=${1:-3}
-BUILD=${LAMMPS_BUILD_DIR:-$ROOT/target/lammps}
-RECIPE=${LAMMPS_RECIPE:-$ROOT/../shared/lammps/build.sh}
-LMP=$BUILD/cmake-build/lmp
-OUT=$ROOT/target/compare
-mkdir -p "$OUT"
-
-if [ ! -x "$LMP" ]; then
-  [ -f "$RECIPE" ] || { echo "no LAMMPS at $LMP and no build recipe at $RECIPE (set LAMMPS_RECIPE)" >&2; exit 1; }
-  echo "building LAMMPS with DPD-BASIC, GRANULAR and OPENMP into $BUILD ..." >&2
-  LAMMPS_BUILD_DIR=$BUILD bash "$RECIPE" > "$OUT/lammps-build.log" 2>&1
-fi
+source benches/compare/lammps.sh
 cargo build --release --example compare --example compare_chute >&2
 DPDEM=$ROOT/target/release/examples/compare
 CHUTE_DPDEM=$ROOT/target/release/examples/compare_chute
-CHUTE=$(ls -d "$BUILD"/lammps-*/bench | head -1)
-
-# Million particle-steps per second of the timed (last) run of a LAMMPS log.
-lammps_mps() {
-  awk '/^Loop time of/ { t = $4; steps = $9; n = $12 } END { printf "%.4f\n", n * steps / t / 1e6 }' "$1"
-}
 
 # Kinetic and rotational energy (thermo columns ke and c_1) of the last thermo line of a log.
 lammps_energies() {

@@ -426,9 +426,10 @@ mod avx512 {
 
         #[inline(always)]
         fn from_fn(value: impl Fn(usize) -> f64) -> Self {
-            let v = |l| value(l);
             // SAFETY: AVX-512F is there (see the type).
-            Self(unsafe { _mm512_setr_pd(v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7)) })
+            Self(unsafe {
+                _mm512_setr_pd(value(0), value(1), value(2), value(3), value(4), value(5), value(6), value(7))
+            })
         }
 
         #[inline(always)]

@@ -282,8 +282,8 @@ pub fn evaluate_one_by_one<K: PairKernel>(
 /// grouped in phases whose blocks touch disjoint particles. Blocks of a phase run in parallel and
 /// scatter reactions directly, and a block of a later phase starts as soon as the earlier blocks
 /// that may share a particle with it are done; every particle receives its contributions in the
-/// same order (phase by phase) for any thread count, and energy and virial are reduced in block order. Results are therefore
-/// bitwise identical for 1 or many threads.
+/// same order (phase by phase) for any thread count, and energy and virial are reduced in block
+/// order. Results are therefore bitwise identical for 1 or many threads.
 pub struct PairField<K: PairKernel> {
     kernel: K,
     name: String,
