@@ -143,7 +143,8 @@ impl<H: Copy + Default + PartialEq + Send + Sync> PairHistory<H> {
         };
         let n = list.particle_count();
         let blocks = n.div_ceil(PairList::BLOCK);
-        self.keys.clear();
+        // Every slot's key is written below (each slot belongs to one row of one block), so only
+        // the entries the list grew by are filled first, not all of them.
         self.keys.resize(list.partners().len(), 0);
         let keys = DisjointWrites::new(&mut self.keys);
         self.committed.resize_with(blocks, Vec::new);
