@@ -87,13 +87,20 @@ unsafe impl<K: PairKernel + Sync> Sync for Sweep<'_, K> where K::History: Send +
 /// How many partners ahead the scan of long rows ([`PairList::has_long_rows`]) prefetches.
 const PREFETCH_AHEAD: usize = 8;
 
-/// Asks the processor to bring the cache line of `address` closer (a hint; never faults).
+/// Asks the processor to bring the value at `address` closer (a hint; never faults): its
+/// cache line, and the next one too where a value larger than its alignment (a `Vec3`, a
+/// committed contact) may straddle two.
 #[inline(always)]
 fn prefetch<T>(address: *const T) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a prefetch is only a hint and never faults, whatever the address.
     unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(address.cast::<i8>())
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let first = address.cast::<i8>();
+        _mm_prefetch::<_MM_HINT_T0>(first);
+        if std::mem::size_of::<T>() > std::mem::align_of::<T>() {
+            _mm_prefetch::<_MM_HINT_T0>(first.wrapping_add(std::mem::size_of::<T>() - 1));
+        }
     };
     #[cfg(not(target_arch = "x86_64"))]
     let _ = address;
