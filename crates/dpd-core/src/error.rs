@@ -80,6 +80,13 @@ pub enum CoreError {
         /// Channels it was handed.
         got: usize,
     },
+    /// A force field that scans its pair list slot by slot got a list without the row of each
+    /// slot (its channel asks for them: [`crate::ChannelSpec::slot_rows`]).
+    #[error("force field {field} scans its pair list slot by slot, but the list does not note each slot's row (ChannelSpec::slot_rows)")]
+    MissingSlotRows {
+        /// Force-field name.
+        field: String,
+    },
     /// A particle that interacts with a wall is on the wall's far side (or exactly on it).
     #[error("particle id {id} is {distance} from wall {wall}: it must stay on the wall's inner side (> 0)")]
     BehindWall {

@@ -367,7 +367,13 @@ impl<K: PairKernel> PairField<K> {
                 excluded.insert(Species(a));
             }
         }
-        let spec = ChannelSpec { groups, cutoff: range, radius_rule: kernel.radius_cutoff(), excluded };
+        let spec = ChannelSpec {
+            groups,
+            cutoff: range,
+            radius_rule: kernel.radius_cutoff(),
+            excluded,
+            slot_rows: crate::sweep::Sweep::<K>::STATEFUL,
+        };
         // Uniform if every species pair the channel can list has one cutoff: the pairs of other
         // species pairs never reach the kernel.
         let listed = |(a, b): (usize, usize)| spec.lists(Species(a as u16), Species(b as u16));
@@ -456,6 +462,9 @@ impl<K: PairKernel> ForceField for PairField<K> {
             expected: 1,
             got: channels.len(),
         })?;
+        if Sweep::<K>::STATEFUL && list.slot_rows().is_none() && !list.is_empty() {
+            return Err(CoreError::MissingSlotRows { field: self.name.clone() });
+        }
         self.kernel.begin_step(ctx);
         self.history.begin(ctx.step, list, p.ids);
         let n = p.len();

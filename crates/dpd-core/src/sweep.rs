@@ -135,12 +135,9 @@ struct Candidate {
 /// No row: the value of [`Pending::carried`]'s particle when nothing is carried.
 const NO_ROW: usize = usize::MAX;
 
-/// Slots whose rows the scan of a kernel with history resolves at a time (the row of each slot
-/// is noted in a scratch array on the stack, so the scan runs over slots, not rows).
+/// Slots the scan of a kernel with history filters at a time (the offsets of those within reach
+/// are noted in a scratch array on the stack).
 const FLAT_SLOTS: usize = 256;
-
-/// Entries the row scratch writes at once: a row of at most this many partners costs one store.
-const ROW_FILL: usize = 8;
 
 /// The interacting candidates not yet evaluated (kernels with history), over consecutive rows:
 /// the scan collects them and evaluates them when full or at the end of the block, so its own
@@ -302,10 +299,10 @@ impl<K: PairKernel> Sweep<'_, K> {
     /// [`Sweep::block_with`] for kernels with history: a scan over the block's slots rather than
     /// its rows. Contact lists have short rows (a grain has three or four listed neighbours) and
     /// few contacts among them, so a loop per row would mispredict at the end of nearly every
-    /// row and at most contact tests. The row of each slot comes from a scratch array filled for
-    /// [`FLAT_SLOTS`] slots at a time; a filter notes which of those slots hold a pair within
-    /// reach, without a branch (four slots at a time with AVX2 where every pair has the same
-    /// cutoff), and only those pairs are imaged again and queued for the pending batch.
+    /// row and at most contact tests. The row of each slot comes from the list
+    /// ([`PairList::slot_rows`]); a filter notes which of [`FLAT_SLOTS`] slots at a time hold a
+    /// pair within reach, without a branch (four slots at a time with AVX2 where every pair has
+    /// the same cutoff), and only those pairs are imaged again and queued for the pending batch.
     ///
     /// # Safety
     /// As [`Sweep::block`].
@@ -327,36 +324,21 @@ impl<K: PairKernel> Sweep<'_, K> {
         let slots = self.list.row(rows.start).start..self.list.row(rows.end - 1).end;
         let mut sums = Sums::default();
         let mut pending = Pending::<K::History>::default();
-        let mut row_of = [0u32; FLAT_SLOTS + ROW_FILL];
         let mut kept_in_block = 0;
         let mut within = [0u32; FLAT_SLOTS];
         #[cfg(target_arch = "x86_64")]
         let vector_filter = reach_filter::available();
         // The pending candidates (kept out of `pending` between batches, in a register).
         let mut len = 0;
-        // The row holding slot `start`, or an empty row before it.
-        let mut next_row = rows.start;
         let mut start = slots.start;
+        // Every list with slots notes their rows for a kernel with history (`PairField` checks).
+        let slot_rows = self.list.slot_rows().unwrap_or(&[]);
         while start < slots.end {
             let end = (start + FLAT_SLOTS).min(slots.end);
-            let mut t = start;
-            while t < end {
-                let row_end = self.list.row(next_row).end;
-                let stop = row_end.min(end);
-                // ROW_FILL entries at once (the scratch has room for them past any slot; a later
-                // row overwrites those beyond this one), the rest of a longer row one by one.
-                row_of[t - start..][..ROW_FILL].fill(next_row as u32);
-                for u in t + ROW_FILL..stop {
-                    row_of[u - start] = next_row as u32;
-                }
-                if stop == row_end {
-                    next_row += 1;
-                }
-                t = stop;
-            }
             // The window's slots within reach (their offsets from `start`), found four at a time
             // where the CPU can, the rest one by one, without a branch.
-            let (window, rows_of_window) = (&partners[start..end], &row_of[..end - start]);
+            let rows_of_window = &slot_rows[start..end];
+            let window = &partners[start..end];
             #[cfg(target_arch = "x86_64")]
             let (filtered, mut kept) = if UNIFORM && vector_filter {
                 // SAFETY: the CPU has AVX2 (`vector_filter`); the list was built for these
@@ -391,7 +373,7 @@ impl<K: PairKernel> Sweep<'_, K> {
             }
             for &offset in &within[..kept] {
                 let offset = offset as usize;
-                let (slot, i, j) = (start + offset, row_of[offset] as usize, partners[start + offset] as usize);
+                let (slot, i, j) = (start + offset, rows_of_window[offset] as usize, partners[start + offset] as usize);
                 // Every separation imaged: for a pair closer than half a period that is the
                 // separation itself, bit for bit.
                 let r = domain.minimum_image(positions[i] - positions[j]);

@@ -273,3 +273,29 @@ fn a_law_with_history_and_torques_gets_the_same_contacts_and_forces_through_any_
         }
     }
 }
+
+/// A law with history scans its list slot by slot and needs the row of each slot, which every
+/// channel it declares asks for: a list built without them is refused with a typed error.
+#[test]
+fn a_law_with_history_refuses_a_list_without_slot_rows() {
+    let domain = Domain::periodic_cube(5.0).unwrap();
+    let mut particles = init::random_fluid(&domain, 3.0, 1.0, 8).unwrap();
+    let mut field = PairField::new(Aging { range: 1.0 }).unwrap().named("aging");
+    assert!(field.channels().iter().all(|spec| spec.slot_rows));
+    for (asks, refused) in [(true, false), (false, true)] {
+        let mut neighbor = BruteForce::new();
+        let ids: Vec<ChannelId> = (field.channels().into_iter())
+            .map(|spec| neighbor.add_channel(spec.with_slot_rows(asks), &domain).unwrap())
+            .collect();
+        neighbor.update(&mut particles, &domain).unwrap();
+        assert_eq!(neighbor.pairs(ids[0]).slot_rows().is_some(), asks);
+        let mut force = vec![Vec3::ZERO; particles.len()];
+        let mut out = Accumulators { force: &mut force, torque: &mut [], energy: 0.0, virial: 0.0 };
+        let ctx = StepContext::new(3, 0.01, 99, &domain);
+        match field.accumulate(&ctx, &particles.view(), Channels::new(&neighbor, &ids), &mut out) {
+            Err(dpd_core::CoreError::MissingSlotRows { field }) => assert!(refused && field == "aging"),
+            Err(other) => panic!("unexpected error {other}"),
+            Ok(()) => assert!(!refused),
+        }
+    }
+}

@@ -37,6 +37,9 @@ impl BruteForce {
             out.end_row();
         }
         out.finish();
+        if spec.slot_rows {
+            out.note_slot_rows();
+        }
     }
 }
 

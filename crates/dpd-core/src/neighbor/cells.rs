@@ -510,6 +510,9 @@ impl CellList {
             out.restore_partners(partners, len);
         }
         out.finish();
+        if spec.slot_rows {
+            out.note_slot_rows();
+        }
         self.scratch = scratch;
     }
 

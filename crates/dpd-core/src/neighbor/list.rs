@@ -34,6 +34,11 @@ pub struct PairList {
     touched: Vec<[(u32, u32); 2]>,
     /// A reused buffer of the schedule builder (not part of the list's value).
     phases: Vec<Vec<u32>>,
+    /// The row of every slot, where the builder was asked to note them ([`PairList::slot_rows`]):
+    /// a function of the rows, so not compared by `==`.
+    slot_rows: Vec<u32>,
+    /// Whether `slot_rows` was filled for this build (cleared by every build).
+    slot_rows_noted: bool,
 }
 
 impl PartialEq for PairList {
@@ -59,6 +64,7 @@ impl PairList {
             + vec_bytes(&self.touched)
             + vec_bytes(&self.phases)
             + self.phases.iter().map(vec_bytes).sum::<usize>()
+            + vec_bytes(&self.slot_rows)
     }
 
     /// Number of particles the list was built for.
@@ -132,6 +138,36 @@ impl PairList {
         &self.phase_blocks[self.phase_offsets[p] as usize..self.phase_offsets[p + 1] as usize]
     }
 
+    /// The row of every slot, where the builder noted them (for channels that ask:
+    /// [`crate::ChannelSpec::slot_rows`]); None otherwise.
+    #[inline(always)]
+    pub fn slot_rows(&self) -> Option<&[u32]> {
+        self.slot_rows_noted.then_some(self.slot_rows.as_slice())
+    }
+
+    /// Notes the row of every slot ([`PairList::slot_rows`]), block by block in parallel.
+    pub(crate) fn note_slot_rows(&mut self) {
+        let n = self.particle_count();
+        self.slot_rows.resize(self.partners.len(), 0);
+        let offsets = &self.offsets;
+        // Each block's slots, cut from the front of what is left.
+        let mut pieces = Vec::with_capacity(n.div_ceil(Self::BLOCK));
+        let mut rest = self.slot_rows.as_mut_slice();
+        for first in (0..n).step_by(Self::BLOCK) {
+            let end = (first + Self::BLOCK).min(n);
+            let (piece, after) = rest.split_at_mut((offsets[end] - offsets[first]) as usize);
+            pieces.push((first..end, piece));
+            rest = after;
+        }
+        pieces.into_par_iter().for_each(|(rows, piece)| {
+            let base = offsets[rows.start] as usize;
+            for i in rows {
+                piece[offsets[i] as usize - base..offsets[i + 1] as usize - base].fill(i as u32);
+            }
+        });
+        self.slot_rows_noted = true;
+    }
+
     /// Every pair as (row particle, partner).
     pub fn iter(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
         (0..self.particle_count()).flat_map(move |i| self.row(i).map(move |k| (i as u32, self.partners[k])))
@@ -152,6 +188,7 @@ impl PairList {
         self.partners.clear();
         self.direct.clear();
         self.direct.reserve(n.div_ceil(64));
+        self.slot_rows_noted = false;
         self.stamp = NEXT_STAMP.fetch_add(1, Ordering::Relaxed);
     }
 
@@ -340,6 +377,25 @@ mod tests {
         }
         list.finish();
         list
+    }
+
+    /// The row noted for every slot is the row holding it, over empty rows, short and long
+    /// ones, and blocks of the schedule (512 rows) of uneven size.
+    #[test]
+    fn slot_rows_name_the_row_of_every_slot() {
+        let n = 1300;
+        let mut list = list_of(n, |i| match i % 7 {
+            0 | 3 => vec![],
+            1 => (0..40).map(|k| (i + k + 1) % n).collect(),
+            _ => vec![(i + 1) % n, (i + 5) % n],
+        });
+        assert_eq!(list.slot_rows(), None);
+        list.note_slot_rows();
+        let expected: Vec<u32> = (0..n as usize).flat_map(|i| list.row(i).map(move |_| i as u32)).collect();
+        assert_eq!(list.slot_rows(), Some(expected.as_slice()));
+        // A new build forgets them until noted again.
+        list.begin(n as usize);
+        assert_eq!(list.slot_rows(), None);
     }
 
     #[test]

@@ -81,22 +81,43 @@ pub struct ChannelSpec {
     /// Pairs whose two species both lie in this set are not listed (they do not interact, as the
     /// frozen grains of a granular base: LAMMPS's `neigh_modify exclude group A A`).
     pub excluded: SpeciesSet,
+    /// The field scans the list slot by slot rather than row by row (kernels with history: a
+    /// granular bed lists several times more pairs than it has contacts, in rows of three or
+    /// four), so the structure notes the row of each slot too ([`PairList::slot_rows`]).
+    pub slot_rows: bool,
 }
 
 impl ChannelSpec {
     /// Pairs within one group.
     pub fn within(set: SpeciesSet, cutoff: f64) -> Self {
-        Self { groups: Groups::Within(set), cutoff, radius_rule: None, excluded: SpeciesSet::default() }
+        Self {
+            groups: Groups::Within(set),
+            cutoff,
+            radius_rule: None,
+            excluded: SpeciesSet::default(),
+            slot_rows: false,
+        }
     }
 
     /// Pairs between two disjoint groups.
     pub fn between(a: SpeciesSet, b: SpeciesSet, cutoff: f64) -> Self {
-        Self { groups: Groups::Between(a, b), cutoff, radius_rule: None, excluded: SpeciesSet::default() }
+        Self {
+            groups: Groups::Between(a, b),
+            cutoff,
+            radius_rule: None,
+            excluded: SpeciesSet::default(),
+            slot_rows: false,
+        }
     }
 
     /// The same channel with pairs interacting only closer than `rule.distance(a, b)`.
     pub fn with_radius_rule(self, rule: Option<RadiusCutoff>) -> Self {
         Self { radius_rule: rule, ..self }
+    }
+
+    /// The same channel asking (or not) for the row of each slot ([`ChannelSpec::slot_rows`]).
+    pub fn with_slot_rows(self, slot_rows: bool) -> Self {
+        Self { slot_rows, ..self }
     }
 
     /// The same channel without the pairs whose species both lie in `excluded`.
