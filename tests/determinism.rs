@@ -30,6 +30,12 @@ fn same_state_for_any_thread_count_and_run() {
 /// specular reflections at its faces; with `lambda` ≠ 0.5 the modified velocity-Verlet scheme
 /// (forces kept for the prediction), with `inner` the contacts on 3 inner steps (r-RESPA).
 fn falling_grains(lambda: f64, inner: bool) -> integrator::Simulation {
+    falling_grains_folding(lambda, inner, true, 0.5)
+}
+
+/// [`falling_grains`], with the gravity (listed first) folded into the clearing of the forces
+/// or evaluated at every step, and neighbour lists of the given skin.
+fn falling_grains_folding(lambda: f64, inner: bool, fold: bool, skin: f64) -> integrator::Simulation {
     use dpdem::core::{Boundary, Domain, Gravity, PairField, ParticleInit, Particles, Reflection, Species};
     use dpdem::core::{SpeciesSet, Vec3};
     use dpdem::dem::{ContactLaw, DemKernel};
@@ -53,6 +59,8 @@ fn falling_grains(lambda: f64, inner: bool) -> integrator::Simulation {
         .seed(2)
         .lambda(lambda)
         .reflect_at_closed_faces(Reflection::Specular)
+        .fold_constant_forces(fold)
+        .skin(skin)
         .force(Gravity::new(-2.0 * Vec3::Z, SpeciesSet::ALL).unwrap());
     let contacts = PairField::new(kernel).unwrap();
     let builder =
@@ -75,5 +83,30 @@ fn a_run_is_its_steps_one_by_one_bit_for_bit() {
         assert!(whole.reflections() > 0, "some grains reached a face");
         assert_eq!(a.state_hash(), b.state_hash(), "lambda {lambda}, inner steps {inner}");
         assert_eq!(whole.potential_energy(), stepped.potential_energy());
+    }
+}
+
+/// A gravity listed first is folded into the clearing of the forces: the half kick that reads
+/// a step's forces for the last time leaves the weights in their place and the field is not
+/// evaluated again. The trajectory, the forces and the potential energy (two fields: the sum
+/// of two terms does not depend on their order) are the same bit for bit as evaluating it at
+/// every step, through re-sorts, with and without the modified scheme's kept forces.
+#[test]
+fn a_folded_gravity_gives_the_same_run_bit_for_bit() {
+    for lambda in [0.5, 0.65] {
+        let (mut folded, mut evaluated) =
+            (falling_grains_folding(lambda, false, true, 0.02), falling_grains_folding(lambda, false, false, 0.02));
+        for sim in [&mut folded, &mut evaluated] {
+            sim.run(400).unwrap();
+        }
+        let (a, b) = (folded.particles(), evaluated.particles());
+        assert!(folded.neighbor().rebuild_count() > 3, "the run re-sorts the grains");
+        assert_eq!(a.state_hash(), b.state_hash(), "lambda {lambda}");
+        assert_eq!(a.forces(), b.forces(), "lambda {lambda}");
+        assert_eq!(folded.potential_energy().to_bits(), evaluated.potential_energy().to_bits());
+        // The folded gravity was never evaluated; the other one at every step.
+        let gravity_time = |sim: &integrator::Simulation| sim.timings().fields[0].1;
+        assert_eq!(gravity_time(&folded), std::time::Duration::ZERO);
+        assert!(gravity_time(&evaluated) > std::time::Duration::ZERO);
     }
 }

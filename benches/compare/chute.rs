@@ -4,7 +4,9 @@
 //! `gran/hooke/history 2e5 NULL 50 NULL 0.5 0` is k_n = 2·10⁵, k_t = 2/7 k_n, C_n = 50 m_eff,
 //! no tangential damping, μ = 0.5 (`ContactLaw::with_damping_rate`), forces at the step points
 //! on the half-step velocities (`ContactTiming::StepPoints`, LAMMPS `fix nve/sphere`); gravity 1
-//! along (sin 26°, 0, −cos 26°) on the flowing grains; the base held in place
+//! along (sin 26°, 0, −cos 26°) on the flowing grains, listed first so the simulation folds it
+//! into the clearing of the forces (`--no-fold` evaluates it at every step: the same bits); the
+//! base held in place
 //! (`DemKernel::with_fixed_grains`, `ParticleInit::fixed`: LAMMPS `fix freeze` and `neigh_modify
 //! exclude`); Δt = 10⁻⁴; a Verlet list with skin 0.1 checked every step. The box is periodic in
 //! x and y; LAMMPS's shrink-wrapped z becomes a closed axis from 1 below the lowest centre to 20
@@ -42,6 +44,10 @@ struct Args {
     /// Timed steps.
     #[arg(long, default_value_t = 1000)]
     steps: u64,
+    /// Evaluate the gravity at every step instead of folding it into the clearing of the forces
+    /// (the same trajectory, bit for bit; for timing the fold).
+    #[arg(long)]
+    no_fold: bool,
 }
 
 /// One atom of the data file: type, diameter, density, position, velocity, angular velocity.
@@ -166,8 +172,9 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .lambda(0.5)
         .seed(1)
         .skin(0.1)
-        .force(PairField::new(kernel)?.named("dem"))
         .force(gravity)
+        .force(PairField::new(kernel)?.named("dem"))
+        .fold_constant_forces(!args.no_fold)
         .build()?;
     let TimedRun { seconds, rebuilds } = timed_run(&mut sim, args.equilibrate, args.steps, "")?;
     let n = sim.particles().len();

@@ -25,8 +25,7 @@ use rayon::prelude::*;
 /// assert_eq!((energy, force[2].x, force[3].x), (5_000.0, 1.0, 0.0));
 /// ```
 pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize) -> Option<(Vec3, f64)> + Sync + Copy) -> f64 {
-    const PIECES: usize = 64;
-    let piece = force.len().div_ceil(PIECES).max(4096);
+    let piece = piece_length(force.len());
     let mut energies = [0.0f64; PIECES];
     let add = &add;
     force.par_chunks_mut(piece).zip(energies.par_iter_mut()).enumerate().for_each(|(k, (forces, energy))| {
@@ -42,6 +41,33 @@ pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize) -> Option<(Vec3,
         }
         *energy = sum;
     });
+    energies.iter().sum()
+}
+
+/// Pieces [`add_per_particle`] splits the particles into (at most).
+const PIECES: usize = 64;
+
+/// Particles per piece of [`add_per_particle`] for `n` particles: set by the count alone.
+fn piece_length(n: usize) -> usize {
+    n.div_ceil(PIECES).max(4096)
+}
+
+/// The potential energy −Σ F·x of constant forces `force` at `positions` (a folded
+/// [`ForceField::constant_force`]), summed in the pieces of [`add_per_particle`]: for the force
+/// of a [`Gravity`] it is its energy bit for bit (a particle it does not act on adds ±0).
+///
+/// ```
+/// use dpd_core::{body::constant_force_energy, Vec3};
+/// let force = [Vec3::new(0.0, 0.0, -2.0), Vec3::ZERO];
+/// let positions = [Vec3::new(1.0, 1.0, 3.0), Vec3::splat(5.0)];
+/// assert_eq!(constant_force_energy(&force, &positions), 6.0);
+/// ```
+pub fn constant_force_energy(force: &[Vec3], positions: &[Vec3]) -> f64 {
+    let piece = piece_length(force.len());
+    let mut energies = [0.0f64; PIECES];
+    (force.par_chunks(piece).zip(positions.par_chunks(piece)))
+        .zip(energies.par_iter_mut())
+        .for_each(|((f, x), energy)| *energy = f.iter().zip(x).fold(0.0, |sum, (f, x)| sum + -f.dot(*x)));
     energies.iter().sum()
 }
 
@@ -128,6 +154,17 @@ impl ForceField for Gravity {
             })
         });
         Ok(())
+    }
+
+    /// The net weight of each particle of the chosen species (zero on the others): it depends
+    /// on nothing but the particle's species, mass and radius.
+    fn constant_force(&self, p: &ParticleView<'_>, force: &mut [Vec3]) -> bool {
+        let (gravity, species, masses, radii) = (*self, p.species, p.masses, p.radii);
+        force.fill(Vec3::ZERO);
+        add_per_particle(&mut force[..p.len()], move |i| {
+            gravity.species.contains(species[i]).then(|| (gravity.weight(masses[i], radii[i]), 0.0))
+        });
+        true
     }
 }
 
@@ -265,6 +302,46 @@ mod tests {
         assert_eq!(one.1, two.1);
         let expected = |i: usize| if i % 7 == 3 { 0.0 } else { -(i as f64 * 0.618_033_988_749).fract() };
         assert!(one.1.iter().enumerate().all(|(i, f)| f.z == expected(i)));
+    }
+
+    /// A gravity's constant force is what its evaluation adds to zeros, bit for bit, and the
+    /// energy of that force at the particles' positions is the evaluation's energy, bit for bit;
+    /// a sum folds its first field only where that one is a constant force.
+    #[test]
+    fn gravity_folds_into_the_same_forces_and_energy() {
+        let domain = crate::Domain::periodic_cube(30.0).unwrap();
+        let mut p = Particles::new(3).unwrap();
+        for k in 0..9000 {
+            let x = Vec3::new((k % 30) as f64, ((k / 30) % 30) as f64 + 0.25, (k / 900) as f64 - 0.5);
+            let radius = 0.5 + 0.1 * (k % 4) as f64;
+            p.push(ParticleInit::new(Species((k % 3) as u16), x).radius(radius).mass(1.0 + (k % 5) as f64)).unwrap();
+        }
+        let gravity = Gravity::new(Vec3::new(0.3, -0.1, -2.0), SpeciesSet::of(&[Species(0), Species(2)]))
+            .unwrap()
+            .with_buoyancy(0.9)
+            .unwrap();
+        let mut evaluated = vec![Vec3::ZERO; p.len()];
+        let mut out = Accumulators { force: &mut evaluated, torque: &mut [], energy: 0.0, virial: 0.0 };
+        let neighbor = crate::BruteForce::new();
+        let ctx = StepContext::new(0, 0.01, 0, &domain);
+        let mut field = gravity;
+        field.accumulate(&ctx, &p.view(), Channels::new(&neighbor, &[]), &mut out).unwrap();
+        let energy = out.energy;
+        let mut constant = vec![Vec3::splat(7.0); p.len()];
+        assert!(gravity.constant_force(&p.view(), &mut constant));
+        let bits = |v: &[Vec3]| v.iter().flat_map(|f| f.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&constant), bits(&evaluated));
+        assert_eq!(constant_force_energy(&constant, p.positions()).to_bits(), energy.to_bits());
+        // Folded where first, not behind another field.
+        let mut base = Vec::new();
+        assert!(crate::ForceSum::new()
+            .with(gravity)
+            .with(BalancedForce::new(Vec3::X, SpeciesSet::ALL, SpeciesSet::default()).unwrap())
+            .fold_first(&p.view(), &mut base));
+        assert_eq!(bits(&base), bits(&evaluated));
+        let behind = BalancedForce::new(Vec3::X, SpeciesSet::ALL, SpeciesSet::default()).unwrap();
+        assert!(!crate::ForceSum::new().with(behind).with(gravity).fold_first(&p.view(), &mut base));
+        assert!(base.is_empty());
     }
 
     #[test]

@@ -132,6 +132,17 @@ pub trait ForceField: Send + AsAny + 'static {
         Ok(())
     }
 
+    /// Where this field's force on each particle depends on nothing but that particle's own
+    /// species, mass and radius (a uniform gravity: never on positions, velocities, the step or
+    /// other particles), writes it into `force` (one entry per particle: bit for bit what
+    /// [`ForceField::accumulate`] adds to accumulators that hold zero) and returns true; its
+    /// potential energy is then −Σ F·x ([`crate::body::constant_force_energy`]). By default
+    /// false: the force must be evaluated. A [`ForceSum`] may fold such a field, when it comes
+    /// first, into the clearing of the accumulators ([`ForceSum::fold_first`]).
+    fn constant_force(&self, _particles: &ParticleView<'_>, _force: &mut [Vec3]) -> bool {
+        false
+    }
+
     /// Adds this field's forces for the configuration `particles` to `out`.
     fn accumulate(
         &mut self,
@@ -166,6 +177,9 @@ pub struct ForceSum {
     channel_counts: Vec<usize>,
     /// Wall time spent in each field's `accumulate`, summed over all evaluations.
     elapsed: Vec<std::time::Duration>,
+    /// The first field is a constant force that the caller writes into the accumulators before
+    /// each evaluation ([`ForceSum::fold_first`]): `accumulate` passes over it.
+    first_folded: bool,
 }
 
 impl ForceSum {
@@ -185,6 +199,24 @@ impl ForceSum {
     pub fn with(mut self, field: impl ForceField + 'static) -> Self {
         self.push(Box::new(field));
         self
+    }
+
+    /// Folds the first field into the accumulators' starting values, if it is a constant force
+    /// ([`ForceField::constant_force`]): writes its force into `force` and returns true, and
+    /// from then on [`ForceField::accumulate`] passes over it, so the caller must start every
+    /// evaluation's forces from `force` instead of zero (the sum of the forces is then the same,
+    /// bit for bit, as the first field adds its force to zeros before any other field adds
+    /// anything) and count its energy, [`crate::body::constant_force_energy`], itself. Otherwise
+    /// returns false and evaluates every field, as before. Integrators use it to save a pass
+    /// over the particles a step (`integrator::Simulation` folds a gravity listed first).
+    pub fn fold_first(&mut self, particles: &ParticleView<'_>, force: &mut Vec<Vec3>) -> bool {
+        force.clear();
+        force.resize(particles.len(), Vec3::ZERO);
+        self.first_folded = self.fields.first().is_some_and(|f| f.constant_force(particles, force));
+        if !self.first_folded {
+            force.clear();
+        }
+        self.first_folded
     }
 
     /// The fields, in evaluation order.
@@ -246,7 +278,12 @@ impl ForceField for ForceSum {
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
         let mut start = 0;
-        for ((field, &n), elapsed) in self.fields.iter_mut().zip(&self.channel_counts).zip(&mut self.elapsed) {
+        let fields = self.fields.iter_mut().zip(&self.channel_counts).zip(&mut self.elapsed);
+        for (k, ((field, &n), elapsed)) in fields.enumerate() {
+            if k == 0 && self.first_folded {
+                start += n;
+                continue;
+            }
             if start + n > channels.len() {
                 return Err(CoreError::ChannelMismatch {
                     field: field.name().to_string(),

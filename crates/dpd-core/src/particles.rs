@@ -185,35 +185,77 @@ mod motion {
         work()
     }
 
-    /// `each(state, push, k)` for the states and the entries of `push` and `k` in step, each
-    /// push zeroed after its call with `clear`; whether every call returned true.
+    /// One piece of [`super::Particles::update_motion`], built for AVX2 where `vector`:
+    /// `translate(x, v, f, k)` over the piece's translational arrays, each force then reset as
+    /// `RESET` says (to its entry of `base` for [`BASE`]), and `rotate(ω, T, k)` over its
+    /// rotational arrays, if any, each torque then zeroed with `clear_torques`; whether every
+    /// call returned true. The reset is a constant of each form, so each stays small enough to
+    /// be inlined into the AVX2 build and vectorised.
     #[inline(always)]
-    pub(super) fn update<S>(
-        clear: bool,
-        states: impl Iterator<Item = S>,
-        push: &mut [Vec3],
-        k: &[f64],
-        each: impl Fn(S, Vec3, f64) -> bool,
+    pub(super) fn piece<const RESET: u8>(
+        vector: bool,
+        (x, v, f, inverse_m): (&mut [Vec3], &mut [Vec3], &mut [Vec3], &[f64]),
+        base: &[Vec3],
+        rotation: Option<Rotation<'_>>,
+        clear_torques: bool,
+        translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
+        rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool,
     ) -> bool {
-        match clear {
-            true => update_clearing::<S, true>(states, push, k, each),
-            false => update_clearing::<S, false>(states, push, k, each),
-        }
+        vectorized(vector, move || {
+            piece_loops::<RESET>((x, v, f, inverse_m), base, rotation, clear_torques, translate, rotate)
+        })
     }
 
-    /// [`update`] with `clear` fixed, so the compiler vectorises each form.
+    /// The loops of [`piece`], in a function of their own that is always inlined: the closure
+    /// [`vectorized`] runs then stays a single call, which the compiler inlines into the AVX2
+    /// build (a closure holding the loops itself was not).
     #[inline(always)]
-    fn update_clearing<S, const CLEAR: bool>(
+    fn piece_loops<const RESET: u8>(
+        (x, v, f, inverse_m): (&mut [Vec3], &mut [Vec3], &mut [Vec3], &[f64]),
+        base: &[Vec3],
+        rotation: Option<Rotation<'_>>,
+        clear_torques: bool,
+        translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
+        rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool,
+    ) -> bool {
+        let moving = x.iter_mut().zip(v.iter_mut());
+        let mut fine = update_resetting::<_, RESET>(moving, f, inverse_m, base, |(x, v), f, k| translate(x, v, f, k));
+        if let Some((w, (t, inverse_i))) = rotation {
+            fine &= match clear_torques {
+                true => update_resetting::<_, ZERO>(w.iter_mut(), t, inverse_i, &[], rotate),
+                false => update_resetting::<_, KEEP>(w.iter_mut(), t, inverse_i, &[], rotate),
+            };
+        }
+        fine
+    }
+
+    /// A piece's rotational arrays: angular velocities, torques, inverse moments of inertia.
+    pub(super) type Rotation<'a> = (&'a mut [Vec3], (&'a mut [Vec3], &'a [f64]));
+
+    /// The resets of a pass's pushes, as constants: kept, zeroed, set to a base value.
+    pub(super) const KEEP: u8 = 0;
+    pub(super) const ZERO: u8 = 1;
+    pub(super) const BASE: u8 = 2;
+
+    /// `each(state, push, k)` for the states and the entries of `push` and `k` in step, each
+    /// push then reset as `RESET` says (to its entry of `base` for [`BASE`]); whether every call
+    /// returned true.
+    #[inline(always)]
+    fn update_resetting<S, const RESET: u8>(
         states: impl Iterator<Item = S>,
         push: &mut [Vec3],
         k: &[f64],
+        base: &[Vec3],
         each: impl Fn(S, Vec3, f64) -> bool,
     ) -> bool {
         let mut fine = true;
-        for ((state, push), &k) in states.zip(push.iter_mut()).zip(k) {
+        let base = if RESET == BASE { &base[..push.len()] } else { base };
+        for (n, ((state, push), &k)) in states.zip(push.iter_mut()).zip(k).enumerate() {
             fine &= each(state, *push, k);
-            if CLEAR {
-                *push = Vec3::ZERO;
+            match RESET {
+                ZERO => *push = Vec3::ZERO,
+                BASE => *push = base[n],
+                _ => {}
             }
         }
         fine
@@ -556,6 +598,22 @@ impl Particles {
         Ok(ForceSplit { view, force: &mut self.forces, torque: &mut self.torques })
     }
 
+    /// Sets every force to `base` (one force per particle: the constant forces an integrator
+    /// folds, [`crate::ForceSum::fold_first`]) and every torque to zero, in parallel.
+    ///
+    /// # Panics
+    /// If `base` does not hold one force per particle.
+    pub fn reset_forces(&mut self, base: &[Vec3]) {
+        use rayon::prelude::*;
+        assert_eq!(base.len(), self.len(), "reset_forces needs one base force per particle");
+        (self.forces.par_iter_mut().zip(base).with_min_len(GATHER_CHUNK)).for_each(|(f, b)| *f = *b);
+        if !self.torques_cleared {
+            self.torques.par_iter_mut().with_min_len(GATHER_CHUNK).for_each(|t| *t = Vec3::ZERO);
+        }
+        self.forces_cleared = false;
+        self.torques_cleared = true;
+    }
+
     /// Sets every force and torque to zero (in parallel; only those not known to be zero
     /// already).
     pub fn clear_forces(&mut self) {
@@ -575,10 +633,16 @@ impl Particles {
     /// returns whether every call returned true (a blow-up check, see the integrator). With
     /// `clear`, each force (and, with the rotation, torque) is read for the last time and set
     /// to zero in the same pass (for a first half kick and drift when the next forces do not
-    /// need the old ones; a re-sort before the next evaluation then does not move the zeros).
+    /// need the old ones; a re-sort before the next evaluation then does not move the zeros),
+    /// or, where `base` holds one force per particle, set to its entry (the constant forces an
+    /// integrator folds: [`crate::ForceSum::fold_first`]; the torques are still zeroed).
+    ///
+    /// # Panics
+    /// If `base` is neither empty nor one force per particle.
     pub fn update_motion(
         &mut self,
         clear: bool,
+        base: &[Vec3],
         rotate_all: bool,
         translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool + Sync + Copy,
         rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool + Sync + Copy,
@@ -587,8 +651,12 @@ impl Particles {
         use rayon::prelude::*;
         const C: usize = GATHER_CHUNK;
         let rotate_all = rotate_all && self.rotating;
+        assert!(base.is_empty() || base.len() == self.len(), "update_motion needs one base force per particle");
+        let to_base = clear && !base.is_empty();
         let translation = (self.positions.par_chunks_mut(C).zip(self.velocities.par_chunks_mut(C)))
-            .zip(self.forces.par_chunks_mut(C).zip(self.inverse_masses.par_chunks(C)));
+            .zip(self.forces.par_chunks_mut(C).zip(self.inverse_masses.par_chunks(C)))
+            .map(|((x, v), (f, inverse_m))| (x, v, f, inverse_m))
+            .enumerate();
         // The rotation arrays split at the same particles, or nothing to do for each piece.
         let rotation = if rotate_all {
             let pieces = self.angular_velocities.par_chunks_mut(C);
@@ -598,22 +666,25 @@ impl Particles {
         };
         let (translate, rotate) = (&translate, &rotate);
         let vector = crate::lanes::avx2_available();
-        let fine = translation.zip(rotation).map(move |(((x, v), (f, inverse_m)), rotation)| {
-            // Local copies of the closures (and `clear`, captured by value), so the loops keep
-            // what they captured in registers: through a reference it is reloaded after every
-            // store to the arrays.
+        let fine = translation.zip(rotation).map(move |((k, translation), rotation)| {
+            // Local copies of the closures, so the loops keep what they captured in registers:
+            // through a reference it is reloaded after every store to the arrays.
             let (translate, rotate) = (*translate, *rotate);
-            motion::vectorized(vector, move || {
-                let moving = x.iter_mut().zip(v.iter_mut());
-                let mut fine = motion::update(clear, moving, f, inverse_m, |(x, v), f, k| translate(x, v, f, k));
-                if let Some((w, (t, inverse_i))) = rotation {
-                    fine &= motion::update(clear, w.iter_mut(), t, inverse_i, rotate);
+            match (clear, to_base) {
+                (_, true) => {
+                    let base = &base[k * C..][..translation.2.len()];
+                    motion::piece::<{ motion::BASE }>(vector, translation, base, rotation, clear, translate, rotate)
                 }
-                fine
-            })
+                (true, false) => {
+                    motion::piece::<{ motion::ZERO }>(vector, translation, &[], rotation, clear, translate, rotate)
+                }
+                (false, _) => {
+                    motion::piece::<{ motion::KEEP }>(vector, translation, &[], rotation, clear, translate, rotate)
+                }
+            }
         });
         let fine = fine.reduce(|| true, |a, b| a & b);
-        self.forces_cleared |= clear;
+        self.forces_cleared = (self.forces_cleared || clear) && !to_base;
         self.torques_cleared |= clear && rotate_all;
         fine
     }
@@ -981,11 +1052,12 @@ mod tests {
         // The update sees each particle's own force; then every force is zero, also after a
         // re-sort. An update that keeps the forces leaves them as they were.
         let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
-        assert!(p.update_motion(false, true, |_, _, _, _| true, spin));
+        assert!(p.update_motion(false, &[], true, |_, _, _, _| true, spin));
         assert_eq!(p.forces()[1], by_id(1));
         // The pass reports whether every call returned true: here all but particle 1's.
         let fine = p.update_motion(
             true,
+            &[],
             true,
             |x, v, f, inverse_mass| {
                 *v = f * inverse_mass;
@@ -1128,7 +1200,7 @@ mod tests {
         let inverse_i = p.inverse_inertias()[0];
         for rotate_all in [false, true] {
             write_torques(&mut p);
-            let fine = p.update_motion(true, rotate_all, |_, _, _, _| true, spin);
+            let fine = p.update_motion(true, &[], rotate_all, |_, _, _, _| true, spin);
             assert_eq!(fine, !rotate_all, "the rotation ran (and saw id 8,500) only with rotate_all");
             // Without the rotation the torques stay, and a re-sort moves them with their ids.
             p.permute(&(0..9_000).rev().collect::<Vec<u32>>());
@@ -1157,19 +1229,45 @@ mod tests {
             *x += 0.026 * *v;
             fine
         };
-        let run = |vector: bool| {
+        let base: Vec<Vec3> = (0..n).map(|_| random()).collect();
+        let run = |vector: bool, to_base: bool| {
             let (mut x, mut v, mut f) = (x0.clone(), v0.clone(), f0.clone());
-            let moving = x.iter_mut().zip(v.iter_mut());
-            let fine = motion::vectorized(vector, || {
-                motion::update(true, moving, &mut f, &k, |(x, v), f, k| kick(x, v, f, k))
-            });
+            let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
+            let arrays = (&mut x[..], &mut v[..], &mut f[..], &k[..]);
+            let fine = match to_base {
+                true => motion::piece::<{ motion::BASE }>(vector, arrays, &base, None, true, kick, spin),
+                false => motion::piece::<{ motion::ZERO }>(vector, arrays, &[], None, true, kick, spin),
+            };
             (fine, x, v, f)
         };
         let bits = |a: &[Vec3]| a.iter().flat_map(|v| v.to_array().map(f64::to_bits)).collect::<Vec<_>>();
-        let (plain, vector) = (run(false), run(crate::lanes::avx2_available()));
-        assert!(plain.0 && vector.0);
-        assert_eq!((bits(&plain.1), bits(&plain.2)), (bits(&vector.1), bits(&vector.2)));
-        assert!(plain.3.iter().chain(&vector.3).all(|&f| f == Vec3::ZERO));
+        for to_base in [false, true] {
+            let (plain, vector) = (run(false, to_base), run(crate::lanes::avx2_available(), to_base));
+            assert!(plain.0 && vector.0);
+            assert_eq!((bits(&plain.1), bits(&plain.2)), (bits(&vector.1), bits(&vector.2)));
+            let reset = if to_base { bits(&base) } else { bits(&vec![Vec3::ZERO; n]) };
+            assert_eq!((bits(&plain.3), bits(&vector.3)), (reset.clone(), reset));
+        }
+    }
+
+    /// A pass that leaves base forces in place of the ones it read: they are not zero, so a
+    /// re-sort moves them with their particles; `reset_forces` sets them the same way.
+    #[test]
+    fn base_forces_take_the_place_of_the_forces_read() {
+        let mut p = Particles::new(1).unwrap();
+        for k in 0..3 {
+            p.push(ParticleInit::new(Species(0), Vec3::splat(k as f64)).inertia(1.0)).unwrap();
+        }
+        let base = [Vec3::X, Vec3::Y, Vec3::Z];
+        let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
+        assert!(p.update_motion(true, &base, true, |_, _, _, _| true, spin));
+        assert_eq!(p.forces(), &base);
+        p.permute(&[2, 0, 1]);
+        assert_eq!(p.forces(), &[Vec3::Z, Vec3::X, Vec3::Y]);
+        p.split_for_forces(None, None).unwrap().torque.fill(Vec3::ONE);
+        p.reset_forces(&base);
+        assert_eq!(p.forces(), &base);
+        assert!(p.torques().iter().all(|&t| t == Vec3::ZERO));
     }
 
     #[test]

@@ -40,9 +40,22 @@ pub struct SimulationBuilder {
     start_step: u64,
     reflection: Option<Reflection>,
     dt_is_cap: bool,
+    fold: bool,
 }
 
 impl SimulationBuilder {
+    /// Whether a constant force listed first (a [`dpd_core::Gravity`]) is folded into the
+    /// clearing of the forces (default true; see [`ForceSum::fold_first`]): the half kick that
+    /// reads a step's forces for the last time leaves the constant force in their place, and
+    /// the field is not evaluated again. The trajectory is the same bit for bit either way; the
+    /// potential energy ([`Simulation::potential_energy`]) can differ in its last bits where
+    /// more than one other field contributes, and the field's time in [`Simulation::timings`]
+    /// is then zero. Without r-RESPA only.
+    pub fn fold_constant_forces(mut self, fold: bool) -> Self {
+        self.fold = fold;
+        self
+    }
+
     /// Sends particles that cross a face of a closed axis back into the box after each drift
     /// (walls for the fluid; see [`Domain::reflect`]). Without it (the default) a particle
     /// outside a closed axis is an error.
@@ -199,7 +212,15 @@ impl SimulationBuilder {
                 inner.particles_reordered(perm);
             }
         }
+        let mut constant_force = Vec::new();
+        if self.fold && !respa {
+            forces.fold_first(&particles.view(), &mut constant_force);
+        }
         Ok(Simulation {
+            constant_force,
+            forces_at_base: false,
+            refold: false,
+            fold: self.fold && !respa,
             particles,
             domain: self.domain,
             neighbor,
@@ -289,6 +310,15 @@ pub struct Simulation {
     limits: Vec<TimeStepLimit>,
     energy: f64,
     virial: f64,
+    /// The first field's constant force on each particle where it is folded (empty if not):
+    /// the forces start from it instead of zero.
+    constant_force: Vec<Vec3>,
+    /// Whether the forces hold `constant_force` (left by the last half kick).
+    forces_at_base: bool,
+    /// Whether the particles were handed out to change since the constant force was folded.
+    refold: bool,
+    /// Whether folding is asked for (and possible: no r-RESPA).
+    fold: bool,
     forces_current: bool,
     /// Whether the opening half kick and drift of the next step are done (by the last pass of
     /// the step before, within [`Simulation::run`]).
@@ -361,6 +391,7 @@ impl Simulation {
             start_step: 0,
             reflection: None,
             dt_is_cap: false,
+            fold: true,
         }
     }
 
@@ -514,7 +545,10 @@ impl Simulation {
             finite
         };
         let dense = self.rotation_is_dense();
-        let mut finite = self.particles.update_motion(START && clear, dense, translate, spin);
+        let mut finite = self.particles.update_motion(START && clear, &self.constant_force, dense, translate, spin);
+        if START && clear {
+            self.forces_at_base = !self.constant_force.is_empty();
+        }
         if !dense {
             // Where few particles rotate, only those are visited, after the pass.
             if FINISH {
@@ -563,6 +597,10 @@ impl Simulation {
             if let Some(perm) = self.neighbor.last_permutation() {
                 self.forces.particles_reordered(perm);
                 self.inner.particles_reordered(perm);
+                // The forces holding the constant force were re-sorted with the particles.
+                if !self.constant_force.is_empty() {
+                    self.forces.fold_first(&self.particles.view(), &mut self.constant_force);
+                }
             }
         }
         Ok(())
@@ -627,16 +665,19 @@ impl Simulation {
     /// Evaluates all force fields for the current configuration (at step [`Simulation::step`]).
     fn compute_forces(&mut self) -> Result<(), SimError> {
         let dt = self.scheme.dt();
-        let (predicted, predicted_spin) = if self.scheme.needs_prediction() {
+        let prediction = self.scheme.needs_prediction();
+        if prediction {
             let shift = (self.scheme.lambda() - 0.5) * dt;
             let p = &self.particles;
             predict(&mut self.predicted, p.velocities(), p.forces(), p.inverse_masses(), shift);
             predict(&mut self.predicted_spin, p.angular_velocities(), p.torques(), p.inverse_inertias(), shift);
-            (Some(self.predicted.as_slice()), Some(self.predicted_spin.as_slice()))
-        } else {
-            (None, None)
+        }
+        // After the predictions, the last use of the old forces.
+        self.start_forces();
+        let (predicted, predicted_spin) = match prediction {
+            true => (Some(self.predicted.as_slice()), Some(self.predicted_spin.as_slice())),
+            false => (None, None),
         };
-        self.particles.clear_forces();
         let split = self.particles.split_for_forces(predicted, predicted_spin)?;
         let ctx =
             StepContext { step: self.step, dt, lambda: self.scheme.lambda(), seed: self.seed, domain: &self.domain };
@@ -645,6 +686,20 @@ impl Simulation {
         (self.energy, self.virial) = evaluate(sum, &self.channel_ids, neighbor, &ctx, split)?;
         self.forces_current = true;
         Ok(())
+    }
+
+    /// Sets the forces to where an evaluation starts: zero, or the folded constant force
+    /// (folded again first if the particles were handed out to change).
+    fn start_forces(&mut self) {
+        if std::mem::take(&mut self.refold) && self.fold {
+            self.forces.fold_first(&self.particles.view(), &mut self.constant_force);
+            self.forces_at_base = false;
+        }
+        if self.constant_force.is_empty() {
+            self.particles.clear_forces();
+        } else if !std::mem::take(&mut self.forces_at_base) {
+            self.particles.reset_forces(&self.constant_force);
+        }
     }
 
     /// Evaluates the inner fields of r-RESPA into the particles' forces, as inner step `index`
@@ -687,6 +742,8 @@ impl Simulation {
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.neighbor.invalidate();
         self.forces_current = false;
+        self.refold = true;
+        self.forces_at_base = false;
         &mut self.particles
     }
 
@@ -774,7 +831,11 @@ impl Simulation {
 
     /// Potential energy of the last force evaluation.
     pub fn potential_energy(&self) -> f64 {
-        self.energy + self.inner.energy
+        let constant = match self.constant_force.is_empty() {
+            true => 0.0,
+            false => dpd_core::body::constant_force_energy(&self.constant_force, self.particles.positions()),
+        };
+        constant + self.energy + self.inner.energy
     }
 
     /// Virial W = Σ r_ij · F_ij of the last force evaluation (all fields, all force parts).
