@@ -88,22 +88,31 @@ fn a_run_is_its_steps_one_by_one_bit_for_bit() {
 
 /// A gravity listed first is folded into the clearing of the forces: the half kick that reads
 /// a step's forces for the last time leaves the weights in their place and the field is not
-/// evaluated again. The trajectory, the forces and the potential energy (two fields: the sum
-/// of two terms does not depend on their order) are the same bit for bit as evaluating it at
-/// every step, through re-sorts, with and without the modified scheme's kept forces.
+/// evaluated again. The trajectory and the forces are the same bit for bit as evaluating it at
+/// every step (the potential energy to rounding), through re-sorts, with and without the modified scheme's kept forces, and after
+/// a grain was added through `particles_mut`.
 #[test]
 fn a_folded_gravity_gives_the_same_run_bit_for_bit() {
+    use dpdem::core::{ParticleInit, Species, Vec3};
     for lambda in [0.5, 0.65] {
         let (mut folded, mut evaluated) =
             (falling_grains_folding(lambda, false, true, 0.02), falling_grains_folding(lambda, false, false, 0.02));
         for sim in [&mut folded, &mut evaluated] {
-            sim.run(400).unwrap();
+            sim.run(300).unwrap();
+            // A grain added on top: the lists are rebuilt and the gravity folded again for it.
+            let mass = sim.particles().masses()[0];
+            let extra = ParticleInit::new(Species(0), Vec3::new(6.0, 6.0, 9.3)).radius(0.5).mass(mass);
+            sim.particles_mut().push(extra).unwrap();
+            sim.run(100).unwrap();
         }
         let (a, b) = (folded.particles(), evaluated.particles());
+        assert_eq!(a.len(), 601);
         assert!(folded.neighbor().rebuild_count() > 3, "the run re-sorts the grains");
         assert_eq!(a.state_hash(), b.state_hash(), "lambda {lambda}");
         assert_eq!(a.forces(), b.forces(), "lambda {lambda}");
-        assert_eq!(folded.potential_energy().to_bits(), evaluated.potential_energy().to_bits());
+        // The folded energy is added after the other fields' terms, not before them.
+        let (u, w) = (folded.potential_energy(), evaluated.potential_energy());
+        assert!((u - w).abs() <= 1e-14 * w.abs(), "potential energy {u} against {w}");
         // The folded gravity was never evaluated; the other one at every step.
         let gravity_time = |sim: &integrator::Simulation| sim.timings().fields[0].1;
         assert_eq!(gravity_time(&folded), std::time::Duration::ZERO);

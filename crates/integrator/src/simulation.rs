@@ -48,9 +48,9 @@ impl SimulationBuilder {
     /// clearing of the forces (default true; see [`ForceSum::fold_first`]): the half kick that
     /// reads a step's forces for the last time leaves the constant force in their place, and
     /// the field is not evaluated again. The trajectory is the same bit for bit either way; the
-    /// potential energy ([`Simulation::potential_energy`]) can differ in its last bits where
-    /// more than one other field contributes, and the field's time in [`Simulation::timings`]
-    /// is then zero. Without r-RESPA only.
+    /// potential energy ([`Simulation::potential_energy`]) can differ in its last bits (the
+    /// folded field's energy is added after the other fields' terms, not before them), and the
+    /// field's time in [`Simulation::timings`] is then zero. Without r-RESPA only.
     pub fn fold_constant_forces(mut self, fold: bool) -> Self {
         self.fold = fold;
         self
@@ -221,6 +221,7 @@ impl SimulationBuilder {
             forces_at_base: false,
             refold: false,
             fold: self.fold && !respa,
+            neighbors_stale: false,
             particles,
             domain: self.domain,
             neighbor,
@@ -319,6 +320,8 @@ pub struct Simulation {
     refold: bool,
     /// Whether folding is asked for (and possible: no r-RESPA).
     fold: bool,
+    /// Whether the particles were handed out to change since the last neighbour update.
+    neighbors_stale: bool,
     forces_current: bool,
     /// Whether the opening half kick and drift of the next step are done (by the last pass of
     /// the step before, within [`Simulation::run`]).
@@ -460,6 +463,7 @@ impl Simulation {
             return self.advance_respa();
         }
         if !self.forces_current {
+            self.update_stale_neighbors()?;
             self.compute_forces()?;
         }
         let dt = self.scheme.dt();
@@ -487,6 +491,7 @@ impl Simulation {
     /// evaluation), the outer forces at the new positions, and their second half kick.
     fn advance_respa(&mut self) -> Result<(), SimError> {
         if !self.forces_current {
+            self.update_stale_neighbors()?;
             self.compute_inner(self.step * self.inner.steps as u64)?;
             self.compute_outer()?;
         }
@@ -604,6 +609,15 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+
+    /// The neighbour update, if the particles were handed out to change since the last one
+    /// (before the forces of the next step are evaluated on them).
+    fn update_stale_neighbors(&mut self) -> Result<(), SimError> {
+        match std::mem::take(&mut self.neighbors_stale) {
+            true => self.update_neighbors(),
+            false => Ok(()),
+        }
     }
 
     /// Ok if `finite`, else the blow-up error naming the first non-finite particle.
@@ -744,6 +758,7 @@ impl Simulation {
         self.forces_current = false;
         self.refold = true;
         self.forces_at_base = false;
+        self.neighbors_stale = true;
         &mut self.particles
     }
 
@@ -829,7 +844,9 @@ impl Simulation {
         self.inner.fields.find_mut::<T>()
     }
 
-    /// Potential energy of the last force evaluation.
+    /// Potential energy of the last force evaluation (a folded constant force's part from the
+    /// current positions: those of the last evaluation after [`Simulation::advance`] and
+    /// [`Simulation::run`]).
     pub fn potential_energy(&self) -> f64 {
         let constant = match self.constant_force.is_empty() {
             true => 0.0,
