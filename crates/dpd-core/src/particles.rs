@@ -185,25 +185,29 @@ mod motion {
         work()
     }
 
-    /// One piece of [`super::Particles::update_motion`], built for AVX2 where `vector`:
-    /// `translate(x, v, f, k)` over the piece's translational arrays, each force then reset as
-    /// `RESET` says (to its entry of `base` for [`BASE`]), and `rotate(ω, T, k)` over its
-    /// rotational arrays, if any, each torque then zeroed with `clear_torques`; whether every
-    /// call returned true. The reset is a constant of each form, so each stays small enough to
-    /// be inlined into the AVX2 build and vectorised.
+    /// One piece of [`super::Particles::update_motion`]: its translational arrays (positions,
+    /// velocities, forces, inverse masses), the forces' base values (for [`BASE`]), its
+    /// rotational arrays if it rotates, and whether the torques are zeroed.
+    pub(super) struct Piece<'a> {
+        pub(super) translation: (&'a mut [Vec3], &'a mut [Vec3], &'a mut [Vec3], &'a [f64]),
+        pub(super) base: &'a [Vec3],
+        pub(super) rotation: Option<Rotation<'a>>,
+        pub(super) clear_torques: bool,
+    }
+
+    /// A piece, built for AVX2 where `vector`: `translate(x, v, f, k)` over its translational
+    /// arrays, each force then reset as `RESET` says (to its base for [`BASE`]), and
+    /// `rotate(ω, T, k)` over its rotational arrays, if any; whether every call returned true.
+    /// The reset is a constant of each form, so each stays small enough to be inlined into the
+    /// AVX2 build and vectorised.
     #[inline(always)]
     pub(super) fn piece<const RESET: u8>(
         vector: bool,
-        (x, v, f, inverse_m): (&mut [Vec3], &mut [Vec3], &mut [Vec3], &[f64]),
-        base: &[Vec3],
-        rotation: Option<Rotation<'_>>,
-        clear_torques: bool,
+        piece: Piece<'_>,
         translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
         rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool,
     ) -> bool {
-        vectorized(vector, move || {
-            piece_loops::<RESET>((x, v, f, inverse_m), base, rotation, clear_torques, translate, rotate)
-        })
+        vectorized(vector, move || piece_loops::<RESET>(piece, translate, rotate))
     }
 
     /// The loops of [`piece`], in a function of their own that is always inlined: the closure
@@ -211,13 +215,11 @@ mod motion {
     /// build (a closure holding the loops itself was not).
     #[inline(always)]
     fn piece_loops<const RESET: u8>(
-        (x, v, f, inverse_m): (&mut [Vec3], &mut [Vec3], &mut [Vec3], &[f64]),
-        base: &[Vec3],
-        rotation: Option<Rotation<'_>>,
-        clear_torques: bool,
+        piece: Piece<'_>,
         translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
         rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool,
     ) -> bool {
+        let Piece { translation: (x, v, f, inverse_m), base, rotation, clear_torques } = piece;
         let moving = x.iter_mut().zip(v.iter_mut());
         let mut fine = update_resetting::<_, RESET>(moving, f, inverse_m, base, |(x, v), f, k| translate(x, v, f, k));
         if let Some((w, (t, inverse_i))) = rotation {
@@ -670,17 +672,12 @@ impl Particles {
             // Local copies of the closures, so the loops keep what they captured in registers:
             // through a reference it is reloaded after every store to the arrays.
             let (translate, rotate) = (*translate, *rotate);
+            let base = if to_base { &base[k * C..][..translation.2.len()] } else { &[] };
+            let piece = motion::Piece { translation, base, rotation, clear_torques: clear };
             match (clear, to_base) {
-                (_, true) => {
-                    let base = &base[k * C..][..translation.2.len()];
-                    motion::piece::<{ motion::BASE }>(vector, translation, base, rotation, clear, translate, rotate)
-                }
-                (true, false) => {
-                    motion::piece::<{ motion::ZERO }>(vector, translation, &[], rotation, clear, translate, rotate)
-                }
-                (false, _) => {
-                    motion::piece::<{ motion::KEEP }>(vector, translation, &[], rotation, clear, translate, rotate)
-                }
+                (_, true) => motion::piece::<{ motion::BASE }>(vector, piece, translate, rotate),
+                (true, false) => motion::piece::<{ motion::ZERO }>(vector, piece, translate, rotate),
+                (false, _) => motion::piece::<{ motion::KEEP }>(vector, piece, translate, rotate),
             }
         });
         let fine = fine.reduce(|| true, |a, b| a & b);
@@ -1233,10 +1230,16 @@ mod tests {
         let run = |vector: bool, to_base: bool| {
             let (mut x, mut v, mut f) = (x0.clone(), v0.clone(), f0.clone());
             let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
-            let arrays = (&mut x[..], &mut v[..], &mut f[..], &k[..]);
+            let translation = (&mut x[..], &mut v[..], &mut f[..], &k[..]);
+            let piece = motion::Piece {
+                translation,
+                base: if to_base { &base } else { &[] },
+                rotation: None,
+                clear_torques: true,
+            };
             let fine = match to_base {
-                true => motion::piece::<{ motion::BASE }>(vector, arrays, &base, None, true, kick, spin),
-                false => motion::piece::<{ motion::ZERO }>(vector, arrays, &[], None, true, kick, spin),
+                true => motion::piece::<{ motion::BASE }>(vector, piece, kick, spin),
+                false => motion::piece::<{ motion::ZERO }>(vector, piece, kick, spin),
             };
             (fine, x, v, f)
         };
