@@ -838,6 +838,9 @@ impl Simulation {
     /// e.g. to restore contact history at a restart.
     pub fn field_mut<T: ForceField>(&mut self) -> Option<&mut T> {
         self.forces_current = false;
+        // A folded constant force is folded again from the field as it is then.
+        self.refold = true;
+        self.forces_at_base = false;
         if self.forces.find::<T>().is_some() {
             return self.forces.find_mut::<T>();
         }
