@@ -333,14 +333,11 @@ mod tests {
         assert_eq!(bits(&constant), bits(&evaluated));
         assert_eq!(constant_force_energy(&constant, p.positions()).to_bits(), energy.to_bits());
         // Folded where first, not behind another field.
-        let mut base = Vec::new();
-        assert!(crate::ForceSum::new()
-            .with(gravity)
-            .with(BalancedForce::new(Vec3::X, SpeciesSet::ALL, SpeciesSet::default()).unwrap())
-            .fold_first(&p.view(), &mut base));
+        let (mut base, push) =
+            (Vec::new(), BalancedForce::new(Vec3::X, SpeciesSet::ALL, SpeciesSet::default()).unwrap());
+        assert!(crate::ForceSum::new().with(gravity).with(push).fold_first(&p.view(), &mut base));
         assert_eq!(bits(&base), bits(&evaluated));
-        let behind = BalancedForce::new(Vec3::X, SpeciesSet::ALL, SpeciesSet::default()).unwrap();
-        assert!(!crate::ForceSum::new().with(behind).with(gravity).fold_first(&p.view(), &mut base));
+        assert!(!crate::ForceSum::new().with(push).with(gravity).fold_first(&p.view(), &mut base));
         assert!(base.is_empty());
     }
 
