@@ -145,26 +145,11 @@ impl PairList {
         self.slot_rows_noted.then_some(self.slot_rows.as_slice())
     }
 
-    /// Notes the row of every slot ([`PairList::slot_rows`]), block by block in parallel.
+    /// Notes the row of every slot ([`PairList::slot_rows`]), in parallel over halves of the
+    /// rows down to a block (no allocation: the halves are cut from the array in place).
     pub(crate) fn note_slot_rows(&mut self) {
-        let n = self.particle_count();
         self.slot_rows.resize(self.partners.len(), 0);
-        let offsets = &self.offsets;
-        // Each block's slots, cut from the front of what is left.
-        let mut pieces = Vec::with_capacity(n.div_ceil(Self::BLOCK));
-        let mut rest = self.slot_rows.as_mut_slice();
-        for first in (0..n).step_by(Self::BLOCK) {
-            let end = (first + Self::BLOCK).min(n);
-            let (piece, after) = rest.split_at_mut((offsets[end] - offsets[first]) as usize);
-            pieces.push((first..end, piece));
-            rest = after;
-        }
-        pieces.into_par_iter().for_each(|(rows, piece)| {
-            let base = offsets[rows.start] as usize;
-            for i in rows {
-                piece[offsets[i] as usize - base..offsets[i + 1] as usize - base].fill(i as u32);
-            }
-        });
+        fill_slot_rows(&self.offsets, 0..self.particle_count(), &mut self.slot_rows);
         self.slot_rows_noted = true;
     }
 
@@ -278,6 +263,24 @@ impl PairList {
         self.touched = touched;
         self.phases = phases;
     }
+}
+
+/// Writes row i into the slots of row i, for the rows `rows`, into `slots` (their slots, from the
+/// first row's start): halves of the rows in parallel, a block's worth serially.
+fn fill_slot_rows(offsets: &[u32], rows: Range<usize>, slots: &mut [u32]) {
+    if rows.len() <= PairList::BLOCK {
+        let base = offsets[rows.start] as usize;
+        for i in rows {
+            slots[offsets[i] as usize - base..offsets[i + 1] as usize - base].fill(i as u32);
+        }
+        return;
+    }
+    let middle = rows.start + rows.len() / 2;
+    let (low, high) = slots.split_at_mut((offsets[middle] - offsets[rows.start]) as usize);
+    rayon::join(
+        || fill_slot_rows(offsets, rows.start..middle, low),
+        || fill_slot_rows(offsets, middle..rows.end, high),
+    );
 }
 
 /// Whether any interval of one block's [`block_reach`] meets any of another's (empty intervals,
