@@ -303,6 +303,51 @@ fn the_list_is_the_same_for_any_thread_count() {
 }
 
 #[test]
+fn rebuilding_on_several_threads_gives_the_one_thread_list_whatever_the_last_build_held() {
+    // A rebuild on several threads sizes each piece of rows' region of the partner array by the
+    // pairs the same rows had at the last build. A uniform box, then a dense clump of the first
+    // rows, then of the last rows, then a uniform box again: regions overflow by far or are
+    // left nearly empty, pieces move down and up when the regions are closed up.
+    let domain = Domain::periodic_cube(12.0).unwrap();
+    let uniform = random_particles(&domain, 6000, 35);
+    let clumped = |rows: std::ops::Range<usize>| {
+        let mut p = uniform.clone();
+        let lo = domain.lo();
+        for x in &mut p.positions_mut()[rows] {
+            *x = lo + (*x - lo) * 0.25;
+        }
+        p
+    };
+    let configurations = [uniform.clone(), clumped(0..1500), clumped(4500..6000), random_particles(&domain, 6000, 36)];
+    let spec = ChannelSpec::within(SpeciesSet::ALL, 1.1);
+    let direct = |list: &PairList| (0..list.particle_count()).map(|i| list.is_direct(i)).collect::<Vec<_>>();
+    let fresh_on_one_thread: Vec<PairList> = configurations
+        .iter()
+        .map(|p| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+            let mut list = PairList::default();
+            pool.install(|| CellList::new().build(p, &domain, &spec, spec.cutoff, &mut list));
+            list
+        })
+        .collect();
+    let counts: Vec<usize> = fresh_on_one_thread.iter().map(PairList::len).collect();
+    assert!(counts[1] > 2 * counts[0] && counts[2] > 2 * counts[0], "clumps hold most pairs: {counts:?}");
+    for threads in [2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let (mut cells, mut list) = (CellList::new(), PairList::default());
+        for round in 0..2 {
+            for (k, p) in configurations.iter().enumerate() {
+                pool.install(|| cells.build(p, &domain, &spec, spec.cutoff, &mut list));
+                let reference = &fresh_on_one_thread[k];
+                assert_eq!(&list, reference, "configuration {k}, round {round}, {threads} threads");
+                assert_eq!(direct(&list), direct(reference), "direct rows of configuration {k}, {threads} threads");
+                assert_eq!(list.canonical_pairs(), brute(p, &domain, &spec));
+            }
+        }
+    }
+}
+
+#[test]
 fn binning_in_parallel_pieces_gives_the_same_cells_and_lists() {
     // 9,000 particles bin in three pieces on three threads; a cross-group channel bins only
     // species 0 and 2, so the pieces hold unbinned particles too.
@@ -450,6 +495,28 @@ fn heap_bytes_cover_the_particle_arrays_and_the_pair_list() {
     let pairs = lists.pairs(channel).len();
     assert!(pairs > 10 * n, "{pairs} pairs for {n} particles");
     assert!(lists.heap_bytes() >= 4 * pairs + 24 * n, "{} bytes", lists.heap_bytes());
+}
+
+#[test]
+fn rebuilds_on_two_threads_keep_one_copy_of_the_partners() {
+    // Each piece of rows of a parallel rebuild writes into its own region of the list's partner
+    // array: the grid rebuilt on two threads holds no second copy of the partners, only a few
+    // overflowing rows at most, over a grid built on one.
+    let domain = Domain::periodic_cube(16.0).unwrap();
+    let spec = ChannelSpec::within(SpeciesSet::ALL, 1.5);
+    let on = |threads: usize| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let (mut cells, mut list) = (CellList::new(), PairList::default());
+    for seed in 0..4 {
+        let p = random_particles(&domain, 12_000, 40 + seed);
+        on(2).install(|| cells.build(&p, &domain, &spec, spec.cutoff, &mut list));
+        let mut one_thread = CellList::new();
+        on(1).install(|| one_thread.build(&p, &domain, &spec, spec.cutoff, &mut PairList::default()));
+        let (grid, alone, partners) = (cells.heap_bytes(), one_thread.heap_bytes(), 4 * list.len());
+        assert!(
+            grid < alone + partners / 16,
+            "build {seed}: grid {grid} bytes (one thread {alone}), partners {partners}"
+        );
+    }
 }
 
 #[test]

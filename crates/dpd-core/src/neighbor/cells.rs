@@ -16,6 +16,7 @@ use crate::particles::{Particles, Species};
 use crate::sweep::DisjointWrites;
 use crate::Vec3;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// A contiguous run of cells `first..=last` (linear indices) seen through one image `shift`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,7 +52,8 @@ pub struct CellList {
     slot_of: Vec<u32>,
     /// Next free slot of each cell while binning, for each piece of the parallel binning.
     fill: Vec<u32>,
-    scratch: Vec<Rows>,
+    /// The pieces of rows of the list build.
+    pieces: Vec<Piece>,
     /// The cell size of the last binning.
     binned_cell: f64,
     /// Every particle binned last lay inside the box (its position wraps to itself).
@@ -100,46 +102,70 @@ impl Search<'_> {
     }
 }
 
-/// The partners of a piece of consecutive rows, with reusable buffers.
+/// One piece of consecutive rows of a list build: where in the partner array it writes, what
+/// it wrote, and its reusable stencil buffers.
 #[derive(Debug, Clone, Default)]
-struct Rows {
-    /// Partners (only the first `len` are valid; the rest is reused capacity).
-    partners: Vec<u32>,
+struct Piece {
+    /// Its rows: consecutive, a whole number of 64-row words of direct flags (but in the last).
+    rows: Range<usize>,
+    /// The first slot of its region of the partner array (which ends where the next begins).
+    start: usize,
+    /// Partners written in its region, and after them in `overflow`.
     len: usize,
-    /// Partner count after each row of the piece.
-    ends: Vec<u32>,
-    /// The rows' direct flags ([`PairList::is_direct`]), 64 to a word.
-    direct: Vec<u64>,
+    overflow_len: usize,
+    /// Rows that found no room in the region go on here (reused capacity).
+    overflow: Vec<u32>,
+    /// The most slots a row of the last build might have needed (see [`RowsBuilt::widest`]).
+    widest: usize,
+    /// Where its partners are moved when the regions are closed up.
+    destination: usize,
+    stencil: Stencil,
+}
+
+/// The reusable buffers of a row scan: the strips of the row's cell and their slot ranges.
+#[derive(Debug, Clone, Default)]
+struct Stencil {
     strips: Vec<Strip>,
-    /// The strips of the cell being scanned, as slot ranges.
     spans: Vec<Span>,
 }
 
-/// Copies the partners and row ends of consecutive list-build pieces into `partners` and
-/// `ends` (exactly their total lengths), each end shifted by `base` plus the partners of the
-/// pieces before its own; halves of the pieces are joined in parallel.
-fn join_pieces(pieces: &[Rows], partners: &mut [u32], ends: &mut [u32], base: u32) {
-    match pieces {
-        [] => {}
-        [rows] => {
-            partners.copy_from_slice(&rows.partners[..rows.len]);
-            for (joined, &end) in ends.iter_mut().zip(&rows.ends) {
-                *joined = base + end;
-            }
-        }
-        _ => {
-            let (left, right) = pieces.split_at(pieces.len() / 2);
-            let left_partners: usize = left.iter().map(|rows| rows.len).sum();
-            let left_rows: usize = left.iter().map(|rows| rows.ends.len()).sum();
-            let (partners_left, partners_right) = partners.split_at_mut(left_partners);
-            let (ends_left, ends_right) = ends.split_at_mut(left_rows);
-            rayon::join(
-                || join_pieces(left, partners_left, ends_left, base),
-                || join_pieces(right, partners_right, ends_right, base + left_partners as u32),
-            );
-        }
-    }
+/// Where [`CellList::build_rows`] writes the rows `first_row..`: partners from `partners[len]`
+/// on (slot `base + len` of the list), the row ends (list slots) from `ends[0]`, the direct flags
+/// of the rows ([`PairList::is_direct`]) into `direct`, whose word 0 holds row `first_row`'s bit.
+struct RowsOut<'a> {
+    partners: &'a mut [u32],
+    base: usize,
+    len: usize,
+    ends: &'a mut [u32],
+    direct: &'a mut [u64],
 }
+
+/// What [`CellList::build_rows`] did: the partners' end in its `partners`, the row it stopped
+/// at because the row's candidates might not fit (rows before it are complete), and the most
+/// slots a row asked for (candidates plus [`VECTOR_SLACK`]).
+struct RowsBuilt {
+    len: usize,
+    stopped_at: Option<usize>,
+    widest: usize,
+}
+
+/// Grows `partners` to `len` entries; where the capacity must grow, to a sixteenth more than
+/// that, not double: the array is the largest of the list (4 bytes a pair) and is reused at
+/// every rebuild.
+fn grow(partners: &mut Vec<u32>, len: usize) {
+    if partners.capacity() < len {
+        partners.reserve_exact(len + len / 16 - partners.len());
+    }
+    partners.resize(len, 0);
+}
+
+/// Spare slots in each parallel piece's region past the pairs its rows had at the last build:
+/// this many (or the most its widest row asked for), plus one in [`REGION_MARGIN_ONE_IN`] of
+/// those pairs.
+const REGION_SPARE: usize = 1024;
+
+/// See [`REGION_SPARE`].
+const REGION_MARGIN_ONE_IN: usize = 32;
 
 /// The particles of one strip, tested against one row particle.
 #[derive(Clone, Copy)]
@@ -342,18 +368,12 @@ impl CellList {
         (first_outside != usize::MAX).then_some(first_outside)
     }
 
-    /// Bytes of heap memory the grid holds (cells, binned copies, scratch of the parallel build).
+    /// Bytes of heap memory the grid holds (cells, binned copies, buffers of the list build).
     pub fn heap_bytes(&self) -> usize {
         use super::vec_bytes;
-        let scratch: usize = self
-            .scratch
-            .iter()
-            .map(|r| {
-                vec_bytes(&r.partners)
-                    + vec_bytes(&r.ends)
-                    + vec_bytes(&r.direct)
-                    + vec_bytes(&r.strips)
-                    + vec_bytes(&r.spans)
+        let pieces: usize = (self.pieces.iter())
+            .map(|piece| {
+                vec_bytes(&piece.overflow) + vec_bytes(&piece.stencil.strips) + vec_bytes(&piece.stencil.spans)
             })
             .sum();
         vec_bytes(&self.cell_start)
@@ -361,8 +381,8 @@ impl CellList {
             + vec_bytes(&self.member_positions)
             + vec_bytes(&self.slot_of)
             + vec_bytes(&self.fill)
-            + vec_bytes(&self.scratch)
-            + scratch
+            + vec_bytes(&self.pieces)
+            + pieces
     }
 
     /// The binned particles, cell by cell (a locality-improving storage order).
@@ -476,60 +496,166 @@ impl CellList {
             members_inside,
             filter_partners,
         };
-        // Rows are independent, so the list does not depend on how they are split: one piece on
-        // one thread (straight into the output), several pieces in parallel otherwise.
+        // Rows are independent, so the list does not depend on how they are split. On several
+        // threads, pieces of rows are built in parallel, each into its own region of the partner
+        // array, sized by the pairs its rows had at the last build (rows that find no room go
+        // on in the piece's overflow buffer); the regions are then closed up in place. One
+        // thread, or a first build, fills the array in one pass that grows it as needed.
+        let (last_ends, last_rows, last_len) = (out.offsets(), out.particle_count(), out.len());
         let threads = rayon::current_num_threads();
-        let pieces = if threads > 1 { (4 * threads).min(n.div_ceil(1024)).max(1) } else { 1 };
-        let mut scratch = std::mem::take(&mut self.scratch);
-        scratch.resize_with(pieces, Rows::default);
+        let piece_count = if threads > 1 && last_rows == n { (4 * threads).min(n.div_ceil(1024)).max(1) } else { 1 };
         // Pieces of whole words of direct flags.
-        let rows_per_piece = n.div_ceil(pieces).next_multiple_of(64);
-        let this = &*self;
-        if pieces == 1 {
-            let rows = &mut scratch[0];
-            rows.partners = out.take_partners();
-            this.build_rows(&search, 0..n, rows);
-            out.begin(n);
-            out.end_rows_with(n, |ends| ends.copy_from_slice(&rows.ends));
-            out.extend_direct(&rows.direct);
-            out.restore_partners(std::mem::take(&mut rows.partners), rows.len);
-        } else {
-            scratch.par_iter_mut().enumerate().for_each(|(k, rows)| {
-                this.build_rows(&search, (k * rows_per_piece).min(n)..((k + 1) * rows_per_piece).min(n), rows);
-            });
-            // The pieces are joined in parallel: each copies its partners and row ends (shifted
-            // by the partners of the pieces before it) into its own part of the list.
-            out.begin(n);
-            let mut partners = out.take_partners();
-            let len = scratch.iter().map(|rows| rows.len).sum();
-            partners.resize(len, 0);
-            out.end_rows_with(n, |ends| join_pieces(&scratch, &mut partners, ends, 0));
-            for rows in &scratch {
-                out.extend_direct(&rows.direct);
-            }
-            out.restore_partners(partners, len);
+        let rows_per_piece = n.div_ceil(piece_count).next_multiple_of(64);
+        let mut pieces = std::mem::take(&mut self.pieces);
+        pieces.resize_with(piece_count, Piece::default);
+        let mut regions_end = 0;
+        for (k, piece) in pieces.iter_mut().enumerate() {
+            piece.rows = (k * rows_per_piece).min(n)..((k + 1) * rows_per_piece).min(n);
+            let last_pairs = if last_rows == n {
+                (last_ends[piece.rows.end] - last_ends[piece.rows.start]) as usize
+            } else {
+                last_len * piece.rows.len() / last_rows.max(1)
+            };
+            piece.start = regions_end;
+            regions_end += last_pairs + last_pairs / REGION_MARGIN_ONE_IN + piece.widest.max(REGION_SPARE);
         }
+        let this = &*self;
+        out.fill_rows(n, |partners, ends, direct| {
+            if partners.len() < regions_end {
+                grow(partners, regions_end);
+            }
+            if let [piece] = &mut pieces[..] {
+                let built = this.build_growing(&search, 0..n, &mut piece.stencil, partners, 0, ends, direct);
+                piece.widest = built.widest;
+                return built.len;
+            }
+            this.build_pieces(&search, &mut pieces, &mut partners[..], ends, direct);
+            let mut len = 0;
+            for piece in pieces.iter_mut() {
+                piece.destination = len;
+                len += piece.len + piece.overflow_len;
+            }
+            if partners.len() < len {
+                grow(partners, len);
+            }
+            // Each piece's row ends (counted from its first slot) moved with it, in parallel; then
+            // its partners: those moving down in order, then those moving up in reverse order, so
+            // that no piece's new place overwrites one still to move; the overflows last.
+            ends.par_chunks_mut(rows_per_piece).zip(&pieces).for_each(|(ends, piece)| {
+                if piece.destination != 0 {
+                    ends.iter_mut().for_each(|end| *end += piece.destination as u32);
+                }
+            });
+            for piece in pieces.iter().filter(|piece| piece.destination < piece.start) {
+                partners.copy_within(piece.start..piece.start + piece.len, piece.destination);
+            }
+            for piece in pieces.iter().rev().filter(|piece| piece.destination > piece.start) {
+                partners.copy_within(piece.start..piece.start + piece.len, piece.destination);
+            }
+            for piece in pieces.iter().filter(|piece| piece.overflow_len != 0) {
+                let at = piece.destination + piece.len;
+                partners[at..at + piece.overflow_len].copy_from_slice(&piece.overflow[..piece.overflow_len]);
+            }
+            len
+        });
+        self.pieces = pieces;
         out.finish();
         if spec.slot_rows {
             out.note_slot_rows();
         }
-        self.scratch = scratch;
     }
 
-    /// Finds the partners of rows `rows` into `out` (row ends relative to the piece).
-    fn build_rows(&self, search: &Search<'_>, rows: std::ops::Range<usize>, out: &mut Rows) {
+    /// Builds the rows of `pieces` (consecutive) in parallel, each into its region of `partners`
+    /// (which starts at the first piece's region) and, for rows that find no room there, its
+    /// overflow buffer; `ends` and `direct` start at the first piece's first row. Row ends count
+    /// from the piece's first slot.
+    fn build_pieces(
+        &self,
+        search: &Search<'_>,
+        pieces: &mut [Piece],
+        partners: &mut [u32],
+        ends: &mut [u32],
+        direct: &mut [u64],
+    ) {
+        match pieces {
+            [] => {}
+            [piece] => {
+                let rows = piece.rows.clone();
+                let out = RowsOut { partners, base: 0, len: 0, ends, direct };
+                let built = self.build_rows(search, rows.clone(), &mut piece.stencil, out);
+                (piece.len, piece.widest, piece.overflow_len) = (built.len, built.widest, 0);
+                if let Some(stop) = built.stopped_at {
+                    let (ends, direct) = (&mut ends[stop - rows.start..], &mut direct[stop / 64 - rows.start / 64..]);
+                    let (stencil, overflow) = (&mut piece.stencil, &mut piece.overflow);
+                    let more = self.build_growing(search, stop..rows.end, stencil, overflow, built.len, ends, direct);
+                    (piece.overflow_len, piece.widest) = (more.len, piece.widest.max(more.widest));
+                }
+            }
+            _ => {
+                let (left, right) = pieces.split_at_mut(pieces.len() / 2);
+                let left_rows = right[0].rows.start - left[0].rows.start;
+                let (partners_left, partners_right) = partners.split_at_mut(right[0].start - left[0].start);
+                let (ends_left, ends_right) = ends.split_at_mut(left_rows);
+                let (direct_left, direct_right) = direct.split_at_mut(left_rows.div_ceil(64).min(direct.len()));
+                rayon::join(
+                    || self.build_pieces(search, left, partners_left, ends_left, direct_left),
+                    || self.build_pieces(search, right, partners_right, ends_right, direct_right),
+                );
+            }
+        }
+    }
+
+    /// Builds rows `rows` into `buffer` from its start, their ends counted from slot `base`
+    /// (`ends` and `direct` start at the first row), growing the buffer by a quarter whenever
+    /// the next row might not fit.
+    #[allow(clippy::too_many_arguments)]
+    fn build_growing(
+        &self,
+        search: &Search<'_>,
+        rows: Range<usize>,
+        stencil: &mut Stencil,
+        buffer: &mut Vec<u32>,
+        base: usize,
+        ends: &mut [u32],
+        direct: &mut [u64],
+    ) -> RowsBuilt {
+        let (mut row, mut len, mut widest) = (rows.start, 0, 0);
+        loop {
+            let (ends, direct) = (&mut ends[row - rows.start..], &mut direct[row / 64 - rows.start / 64..]);
+            let out = RowsOut { partners: &mut buffer[..], base, len, ends, direct };
+            let built = self.build_rows(search, row..rows.end, stencil, out);
+            (len, widest) = (built.len, widest.max(built.widest));
+            match built.stopped_at {
+                Some(stop) => row = stop,
+                None => return RowsBuilt { len, stopped_at: None, widest },
+            }
+            grow(buffer, buffer.len() + (buffer.len() / 4).max(REGION_SPARE));
+        }
+    }
+
+    /// Finds the partners of rows `rows` into `out`, stopping before a row whose candidates
+    /// might not fit.
+    fn build_rows(
+        &self,
+        search: &Search<'_>,
+        rows: Range<usize>,
+        stencil: &mut Stencil,
+        out: RowsOut<'_>,
+    ) -> RowsBuilt {
         match (self.in_order, search.aliased, search.ordered) {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the CPU has AVX2.
-            (true, false, false) if candidate_filter::available() => unsafe { self.build_rows_avx2(search, rows, out) },
-            (true, false, false) => self.build_rows_with::<true, false, false, false>(search, rows, out),
-            (true, false, true) => self.build_rows_with::<true, false, true, false>(search, rows, out),
-            (true, true, false) => self.build_rows_with::<true, true, false, false>(search, rows, out),
-            (true, true, true) => self.build_rows_with::<true, true, true, false>(search, rows, out),
-            (false, false, false) => self.build_rows_with::<false, false, false, false>(search, rows, out),
-            (false, false, true) => self.build_rows_with::<false, false, true, false>(search, rows, out),
-            (false, true, false) => self.build_rows_with::<false, true, false, false>(search, rows, out),
-            (false, true, true) => self.build_rows_with::<false, true, true, false>(search, rows, out),
+            (true, false, false) if candidate_filter::available() => unsafe {
+                self.build_rows_avx2(search, rows, stencil, out)
+            },
+            (true, false, false) => self.build_rows_with::<true, false, false, false>(search, rows, stencil, out),
+            (true, false, true) => self.build_rows_with::<true, false, true, false>(search, rows, stencil, out),
+            (true, true, false) => self.build_rows_with::<true, true, false, false>(search, rows, stencil, out),
+            (true, true, true) => self.build_rows_with::<true, true, true, false>(search, rows, stencil, out),
+            (false, false, false) => self.build_rows_with::<false, false, false, false>(search, rows, stencil, out),
+            (false, false, true) => self.build_rows_with::<false, false, true, false>(search, rows, stencil, out),
+            (false, true, false) => self.build_rows_with::<false, true, false, false>(search, rows, stencil, out),
+            (false, true, true) => self.build_rows_with::<false, true, true, false>(search, rows, stencil, out),
         }
     }
 
@@ -540,8 +666,14 @@ impl CellList {
     /// The CPU supports AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,popcnt")]
-    unsafe fn build_rows_avx2(&self, search: &Search<'_>, rows: std::ops::Range<usize>, out: &mut Rows) {
-        self.build_rows_with::<true, false, false, true>(search, rows, out)
+    unsafe fn build_rows_avx2(
+        &self,
+        search: &Search<'_>,
+        rows: Range<usize>,
+        stencil: &mut Stencil,
+        out: RowsOut<'_>,
+    ) -> RowsBuilt {
+        self.build_rows_with::<true, false, false, true>(search, rows, stencil, out)
     }
 
     /// [`CellList::build_rows`] for particles scanned in place (`IN_ORDER`: slot k holds
@@ -553,19 +685,21 @@ impl CellList {
     fn build_rows_with<const IN_ORDER: bool, const ALIASED: bool, const ORDERED: bool, const VECTOR: bool>(
         &self,
         search: &Search<'_>,
-        rows: std::ops::Range<usize>,
-        out: &mut Rows,
-    ) {
+        rows: Range<usize>,
+        stencil: &mut Stencil,
+        out: RowsOut<'_>,
+    ) -> RowsBuilt {
         let Search { spec, species, positions, domain, reach, half, members_inside, .. } = *search;
         let binned_positions: &[Vec3] = if IN_ORDER { positions } else { &self.member_positions };
-        let Rows { partners, len: _, ends, direct: direct_words, strips, spans } = out;
-        ends.clear();
-        direct_words.clear();
-        let mut word = 0u64;
-        let mut len = 0;
+        let Stencil { strips, spans } = stencil;
+        let RowsOut { partners, base, mut len, ends, direct: direct_words } = out;
+        let first_word = rows.start / 64;
+        // The flags of the rows before the first in its word were written already.
+        let mut word = direct_words.first().map_or(0, |&w| w & ((1u64 << (rows.start % 64)) - 1));
         let mut cached_cell = usize::MAX;
         // Candidates of all spans of the cached cell: an upper bound on a row's partners.
         let mut candidates_per_row = 0;
+        let mut widest = 0;
         // Whether the cached cell's spans all lie in the primary image (rows found through them
         // are direct when the positions scanned are the particles' own).
         let mut spans_direct = false;
@@ -577,7 +711,7 @@ impl CellList {
             0
         };
         let mut walked_coords = self.cell_of_index(walked_cell);
-        for i in rows {
+        for i in rows.clone() {
             if spec.in_first(species[i]) {
                 let (xi, cell, ci) = if IN_ORDER {
                     while self.cell_start[walked_cell + 1] as usize <= i {
@@ -609,17 +743,16 @@ impl CellList {
                         spans_direct &= strips.iter().all(|strip| strip.shift == Vec3::ZERO);
                     }
                     candidates_per_row = spans.iter().map(|span| span.last - span.first).sum();
+                    widest = widest.max(candidates_per_row + VECTOR_SLACK);
                     cached_cell = cell;
                 }
                 let direct = spans_direct && (IN_ORDER || (members_inside && xi == positions[i]));
                 let row_radius_squared = search.row_radius_squared(i);
-                let needed = len + candidates_per_row + VECTOR_SLACK;
-                if partners.len() < needed {
-                    // Grow by a quarter, not double: the array is the largest of the list (4
-                    // bytes a pair) and is reused at every rebuild.
-                    let target = needed.max(partners.len() + partners.len() / 4);
-                    partners.reserve_exact(target - partners.len());
-                    partners.resize(target, 0);
+                if len + candidates_per_row + VECTOR_SLACK > partners.len() {
+                    if i % 64 != 0 {
+                        direct_words[i / 64 - first_word] = word;
+                    }
+                    return RowsBuilt { len, stopped_at: Some(i), widest };
                 }
                 let row_start = len;
                 for span in spans.iter() {
@@ -663,18 +796,18 @@ impl CellList {
                     }
                     len = kept;
                 }
-                word |= (direct as u64) << (ends.len() % 64);
+                word |= (direct as u64) << (i % 64);
             }
-            ends.push(len as u32);
-            if ends.len() % 64 == 0 {
-                direct_words.push(word);
+            ends[i - rows.start] = (base + len) as u32;
+            if (i + 1) % 64 == 0 {
+                direct_words[i / 64 - first_word] = word;
                 word = 0;
             }
         }
-        if ends.len() % 64 != 0 {
-            direct_words.push(word);
+        if !rows.end.is_multiple_of(64) && !rows.is_empty() {
+            direct_words[rows.end / 64 - first_word] = word;
         }
-        out.len = len;
+        RowsBuilt { len, stopped_at: None, widest }
     }
 
     /// The spans of the stencil (reach 1) of cell `cell` at coordinates `c`, the same and in the

@@ -183,29 +183,17 @@ impl PairList {
         self.partners.push(j);
     }
 
-    /// Takes the partner array out for a bulk builder, which writes partners at its own cursor
-    /// (the array keeps its old length, so reuse costs no zero-filling) and closes rows with
-    /// [`PairList::end_rows_with`] before handing it back with [`PairList::restore_partners`].
-    pub(crate) fn take_partners(&mut self) -> Vec<u32> {
-        std::mem::take(&mut self.partners)
-    }
-
-    /// Closes the `rows` rows of a list just begun at once (bulk builders): `fill` writes each
-    /// row's end, the partner count after it, into its slice of `rows` entries.
-    pub(crate) fn end_rows_with(&mut self, rows: usize, fill: impl FnOnce(&mut [u32])) {
-        debug_assert_eq!(self.offsets.len(), 1, "end_rows_with closes the rows of a list just begun");
-        self.offsets.resize(rows + 1, 0);
-        fill(&mut self.offsets[1..]);
-    }
-
-    /// Appends the direct flags of the next rows ([`PairList::is_direct`]), bit k of word w for
-    /// row 64 w + k of them (bulk builders; the rows flagged before must fill whole words).
-    pub(crate) fn extend_direct(&mut self, words: &[u64]) {
-        self.direct.extend_from_slice(words);
-    }
-
-    /// Hands back the partner array holding `len` partners.
-    pub(crate) fn restore_partners(&mut self, mut partners: Vec<u32>, len: usize) {
+    /// Builds a list of `n` rows at once (bulk builders), keeping allocations: `fill` gets the
+    /// partner array (still holding the last build's partners, so reuse costs no zero-filling),
+    /// the `n` row ends to write (the partner count after each row) and the `n.div_ceil(64)`
+    /// words of direct flags ([`PairList::is_direct`]; bit k of word w for row 64 w + k), and
+    /// returns the pair count. [`PairList::finish`] follows.
+    pub(crate) fn fill_rows(&mut self, n: usize, fill: impl FnOnce(&mut Vec<u32>, &mut [u32], &mut [u64]) -> usize) {
+        let mut partners = std::mem::take(&mut self.partners);
+        self.begin(n);
+        self.offsets.resize(n + 1, 0);
+        self.direct.resize(n.div_ceil(64), 0);
+        let len = fill(&mut partners, &mut self.offsets[1..], &mut self.direct);
         partners.truncate(len);
         self.partners = partners;
     }
