@@ -129,9 +129,9 @@ struct Stencil {
     spans: Vec<Span>,
 }
 
-/// Where [`CellList::build_rows`] writes the rows `first_row..`: partners from `partners[len]`
-/// on (slot `base + len` of the list), the row ends (list slots) from `ends[0]`, the direct flags
-/// of the rows ([`PairList::is_direct`]) into `direct`, whose word 0 holds row `first_row`'s bit.
+/// Where [`CellList::build_rows`] writes its rows: partners from `partners[len]` on; each row's
+/// end, `base` plus the partners' end in `partners` after it, from `ends[0]` (the first row's);
+/// the direct flags ([`PairList::is_direct`]) into `direct`, whose word 0 holds the first row's.
 struct RowsOut<'a> {
     partners: &'a mut [u32],
     base: usize,
