@@ -149,6 +149,38 @@ struct RowsBuilt {
     widest: usize,
 }
 
+/// Closes up the regions the `pieces` (of `rows_per_piece` rows each) were built into: each
+/// piece's partners, region part then overflow, follow the pieces before it from slot 0, and its
+/// row ends (counted from its first slot) move with it. Returns the pair count.
+fn close_up(pieces: &mut [Piece], rows_per_piece: usize, partners: &mut Vec<u32>, ends: &mut [u32]) -> usize {
+    let mut len = 0;
+    for piece in pieces.iter_mut() {
+        piece.destination = len;
+        len += piece.len + piece.overflow_len;
+    }
+    if partners.len() < len {
+        grow(partners, len);
+    }
+    // The row ends in parallel; then the partners: pieces moving down in order, then those
+    // moving up in reverse order, so that no piece's new place overwrites one still to move;
+    // the overflows last.
+    ends.par_chunks_mut(rows_per_piece).zip(&*pieces).for_each(|(ends, piece)| {
+        if piece.destination != 0 {
+            ends.iter_mut().for_each(|end| *end += piece.destination as u32);
+        }
+    });
+    let down = pieces.iter().filter(|piece| piece.destination < piece.start);
+    let up = pieces.iter().rev().filter(|piece| piece.destination > piece.start);
+    for piece in down.chain(up) {
+        partners.copy_within(piece.start..piece.start + piece.len, piece.destination);
+    }
+    for piece in pieces.iter().filter(|piece| piece.overflow_len != 0) {
+        let at = piece.destination + piece.len;
+        partners[at..at + piece.overflow_len].copy_from_slice(&piece.overflow[..piece.overflow_len]);
+    }
+    len
+}
+
 /// Grows `partners` to `len` entries; where the capacity must grow, to a sixteenth more than
 /// that, not double: the array is the largest of the list (4 bytes a pair) and is reused at
 /// every rebuild.
@@ -530,33 +562,7 @@ impl CellList {
                 return built.len;
             }
             this.build_pieces(&search, &mut pieces, &mut partners[..], ends, direct);
-            let mut len = 0;
-            for piece in pieces.iter_mut() {
-                piece.destination = len;
-                len += piece.len + piece.overflow_len;
-            }
-            if partners.len() < len {
-                grow(partners, len);
-            }
-            // Each piece's row ends (counted from its first slot) moved with it, in parallel; then
-            // its partners: those moving down in order, then those moving up in reverse order, so
-            // that no piece's new place overwrites one still to move; the overflows last.
-            ends.par_chunks_mut(rows_per_piece).zip(&pieces).for_each(|(ends, piece)| {
-                if piece.destination != 0 {
-                    ends.iter_mut().for_each(|end| *end += piece.destination as u32);
-                }
-            });
-            for piece in pieces.iter().filter(|piece| piece.destination < piece.start) {
-                partners.copy_within(piece.start..piece.start + piece.len, piece.destination);
-            }
-            for piece in pieces.iter().rev().filter(|piece| piece.destination > piece.start) {
-                partners.copy_within(piece.start..piece.start + piece.len, piece.destination);
-            }
-            for piece in pieces.iter().filter(|piece| piece.overflow_len != 0) {
-                let at = piece.destination + piece.len;
-                partners[at..at + piece.overflow_len].copy_from_slice(&piece.overflow[..piece.overflow_len]);
-            }
-            len
+            close_up(&mut pieces, rows_per_piece, partners, ends)
         });
         self.pieces = pieces;
         out.finish();
