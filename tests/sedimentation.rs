@@ -83,6 +83,15 @@ fn bad_scenarios_name_the_field_and_its_range() {
     let e = message(s.validate());
     assert!(e.contains("solid[1] (HDPE, coarse).name") && e.contains("letters, digits"), "{e}");
 
+    let mut s = base.clone();
+    s.stop.relax_max_time = 0.5 * s.stop.relax_time;
+    let e = message(s.validate());
+    assert!(e.contains("stop.relax_max_time") && e.contains(">= stop.relax_time"), "{e}");
+    // A scenario written before the field existed still reads, with its default.
+    let old = toml.replace("relax_max_time = 50.0\n", "");
+    assert!(!old.contains("relax_max_time"), "the preset's TOML names the field");
+    assert_eq!(Scenario::from_toml(&old, "old.toml").unwrap(), base);
+
     let e = message(presets::preset("chute"));
     assert!(e.contains("\"chute\"") && e.contains("default") && e.contains("al-size-50"), "{e}");
 
@@ -177,6 +186,13 @@ fn a_small_column_segregates_and_balances() {
     assert!((g.layer_weighted_fractions[0] - g.overall_fractions[0]).abs() < 1e-9, "mass balance over the layers");
     assert!((mixed - 0.5).abs() < 0.05, "realised Al fraction of the solids {mixed}");
     assert!(summary.relax.closest_fluid > 0.0, "a fluid particle inside a grain");
+    // The relaxation ends with the fluid at k_BT: within 2 %, or three standard deviations of
+    // the temperature of its fluid particles where that is wider.
+    let fluid = summary.mixing.fluid_particles as f64;
+    let tolerance = (3.0 * (2.0 / (3.0 * fluid)).sqrt()).max(0.02);
+    let (before, after) = summary.relax.fluid_temperature;
+    println!("relaxation: {} steps, fluid temperature {before:.4} -> {after:.4}", summary.relax.steps);
+    assert!((after - 1.0).abs() <= tolerance, "fluid at {after} after the relaxation (tolerance {tolerance})");
     assert!(summary.dry.at_rest);
     assert_eq!(summary.mean_force.len(), 3, "Al-Al, Al-HDPE and HDPE-HDPE tables");
     for name in [

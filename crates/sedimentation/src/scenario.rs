@@ -324,8 +324,14 @@ pub fn summary_key(name: &str) -> String {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StopCriteria {
-    /// Fluid relaxation before settling, in DPD time.
+    /// Fluid relaxation before settling, in DPD time: at least this long ...
     pub relax_time: f64,
+    /// ... then on until the fluid's temperature is within 2 % of k_BT (or three standard
+    /// deviations of its thermal fluctuation, √(2 / 3N) k_BT for N fluid particles, where that
+    /// is wider), at most this long in all (the fluid pushed out of the grains' shells heats it
+    /// while it rearranges; `relax_max_time = relax_time` relaxes for a fixed time).
+    #[serde(default = "default_relax_max_time")]
+    pub relax_max_time: f64,
     /// Settling ends when every species' centroid descends slower than this fraction of its
     /// Stokes speed over `settled_window` (0: never; settling then runs to `max_time`. Dense
     /// suspensions settle hindered, at a few per cent of Stokes' speed, so a fraction of 0.05
@@ -344,10 +350,16 @@ pub struct StopCriteria {
     pub dry_max_steps: u64,
 }
 
+/// The default of [`StopCriteria::relax_max_time`], in DPD time.
+fn default_relax_max_time() -> f64 {
+    50.0
+}
+
 impl Default for StopCriteria {
     fn default() -> Self {
         Self {
             relax_time: 5.0,
+            relax_max_time: default_relax_max_time(),
             settled_speed_fraction: 0.05,
             settled_window: 50.0,
             max_time: 1.0,
@@ -539,6 +551,9 @@ impl Scenario {
         }
         let s = &self.stop;
         non_negative("stop.relax_time", s.relax_time)?;
+        if !(s.relax_max_time.is_finite() && s.relax_max_time >= s.relax_time) {
+            return Err(SedimentationError::field("stop.relax_max_time", s.relax_max_time, ">= stop.relax_time"));
+        }
         non_negative("stop.settled_speed_fraction", s.settled_speed_fraction)?;
         positive("stop.settled_window", s.settled_window)?;
         positive("stop.max_time", s.max_time)?;

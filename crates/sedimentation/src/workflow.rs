@@ -609,8 +609,9 @@ fn rebuild(
     Ok(sim)
 }
 
-/// The fluid relaxation: the mixture without gravity for `stop.relax_time`, the grains then
-/// brought to rest.
+/// The fluid relaxation: the mixture without gravity for `stop.relax_time`, then on until the
+/// fluid's temperature is within [`relax_tolerance`] of k_BT or `stop.relax_max_time` is
+/// reached; the grains then brought to rest.
 fn relax(
     scenario: &Scenario,
     plan: &Plan,
@@ -621,25 +622,42 @@ fn relax(
 ) -> Result<(SimulationState, RelaxReport)> {
     let before = fluid_temperature(&particles);
     let mut sim = model::simulation(scenario, plan, calibration, particles, domain, Stage::Relax, 0)?;
-    let steps = (scenario.stop.relax_time / sim.scheme().dt()).ceil() as u64;
-    let chunk = (steps / 20).max(1);
+    let dt = sim.scheme().dt();
+    let (steps_min, steps_max) =
+        ((scenario.stop.relax_time / dt).ceil() as u64, (scenario.stop.relax_max_time / dt).ceil() as u64);
+    // Progress (and the temperature check) every twentieth of the minimum, or of a time unit.
+    let chunk = (steps_min.max((1.0 / dt).ceil() as u64) / 20).max(1);
+    let kt = scenario.dpd.kt;
+    let tolerance = relax_tolerance(sim.particles());
     let mut closest = f64::INFINITY;
-    while sim.step() < steps {
-        sim.run(chunk.min(steps - sim.step()))?;
+    let mut temperature = before;
+    while sim.step() < steps_min || (sim.step() < steps_max && (temperature / kt - 1.0).abs() > tolerance) {
+        let end = if sim.step() < steps_min { steps_min } else { steps_max };
+        sim.run(chunk.min(end - sim.step()))?;
         closest = closest.min(closest_fluid(sim.particles(), sim.domain()));
+        temperature = fluid_temperature(sim.particles());
         observer.progress(&Progress {
             stage: "relax",
             step: sim.step(),
-            steps_max: steps,
+            steps_max: end,
             physical_time: sim.time() * plan.units.time,
             settled_fraction: 0.0,
         });
     }
-    let report =
-        RelaxReport { steps, fluid_temperature: (before, fluid_temperature(sim.particles())), closest_fluid: closest };
+    let steps = sim.step();
+    let report = RelaxReport { steps, fluid_temperature: (before, temperature), closest_fluid: closest };
+    let reached = if (temperature / kt - 1.0).abs() <= tolerance {
+        format!("within {:.1} % of k_BT", 100.0 * tolerance)
+    } else {
+        format!("not within {:.1} % of k_BT by stop.relax_max_time", 100.0 * tolerance)
+    };
     observer.message(&format!(
-        "relaxation: {} steps without gravity, fluid temperature {:.4} -> {:.4}, closest fluid to a grain surface {:.3} radii",
-        report.steps, report.fluid_temperature.0, report.fluid_temperature.1, report.closest_fluid
+        "relaxation: {} steps ({:.1} time units) without gravity, fluid temperature {:.4} -> {:.4} ({reached}), closest fluid to a grain surface {:.3} radii",
+        report.steps,
+        sim.time(),
+        report.fluid_temperature.0,
+        report.fluid_temperature.1,
+        report.closest_fluid
     ));
     let mut state = SimulationState::capture(&sim);
     for s in &mut state.particles {
@@ -649,6 +667,14 @@ fn relax(
         }
     }
     Ok((state, report))
+}
+
+/// How close to k_BT, relatively, the relaxation brings the fluid's temperature: 2 %, or three
+/// standard deviations of the temperature of N fluid particles at equilibrium, √(2 / 3N), where
+/// that is wider (a small fluid fluctuates by more than 2 %).
+fn relax_tolerance(p: &Particles) -> f64 {
+    let fluid = p.species().iter().filter(|&&s| s == FLUID).count().max(1);
+    (3.0 * (2.0 / (3.0 * fluid as f64)).sqrt()).max(0.02)
 }
 
 /// Smallest (distance to a grain centre − its radius) / radius over the fluid (> 0: no fluid
