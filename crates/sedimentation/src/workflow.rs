@@ -629,9 +629,10 @@ fn relax(
     let chunk = (steps_min.max((1.0 / dt).ceil() as u64) / 20).max(1);
     let kt = scenario.dpd.kt;
     let tolerance = relax_tolerance(sim.particles());
+    let at_kt = |temperature: f64| (temperature / kt - 1.0).abs() <= tolerance;
     let mut closest = f64::INFINITY;
     let mut temperature = before;
-    while sim.step() < steps_min || (sim.step() < steps_max && (temperature / kt - 1.0).abs() > tolerance) {
+    while sim.step() < steps_min || (sim.step() < steps_max && !at_kt(temperature)) {
         let end = if sim.step() < steps_min { steps_min } else { steps_max };
         sim.run(chunk.min(end - sim.step()))?;
         closest = closest.min(closest_fluid(sim.particles(), sim.domain()));
@@ -646,7 +647,7 @@ fn relax(
     }
     let steps = sim.step();
     let report = RelaxReport { steps, fluid_temperature: (before, temperature), closest_fluid: closest };
-    let reached = if (temperature / kt - 1.0).abs() <= tolerance {
+    let reached = if at_kt(temperature) {
         format!("within {:.1} % of k_BT", 100.0 * tolerance)
     } else {
         format!("not within {:.1} % of k_BT by stop.relax_max_time", 100.0 * tolerance)
