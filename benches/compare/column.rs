@@ -43,6 +43,9 @@ struct Args {
     /// Steps per turn when the two runs alternate.
     #[arg(long, default_value_t = 10)]
     chunk: u64,
+    /// The preset whose composition the column takes (`sedimentation --preset`).
+    #[arg(long, default_value = "default")]
+    preset: String,
     /// Inner steps of the grains' forces (r-RESPA, `time_step.inner_steps`); the fluid alone
     /// runs at the column's (outer) step.
     #[arg(long, default_value_t = 1)]
@@ -94,8 +97,11 @@ fn column(scenario: &Scenario) -> dpdem::sedimentation::Result<(Plan, Domain, (P
 }
 
 fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
-    let mut scenario = presets::preset("default")?;
+    let mut scenario = presets::preset(&args.preset)?;
     scenario.time_step.inner_steps = args.inner_steps;
+    // The column runs without the mean-force correction (see above), so its reach does not bound
+    // the cross-section either.
+    scenario.mean_force.correct = false;
     // Widen the cross-section until the mixed column holds about the fluid count wanted: the
     // count grows with the area (the grains and their fluid-free shells are a fixed fraction).
     let (mut plan, mut domain, (mut particles, mut report)) = column(&scenario)?;
@@ -141,7 +147,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     eprintln!("fluid alone: {}", alone.timings());
     let (coupled_cost, alone_cost) = (coupled_run.seconds / args.steps as f64, alone_run.seconds / args.steps as f64);
     let out = serde_json::json!({
-        "case": "sedimentation_column", "threads": args.threads, "steps": args.steps, "dt": dt,
+        "case": "sedimentation_column", "preset": args.preset, "threads": args.threads, "steps": args.steps, "dt": dt,
         "inner_steps": args.inner_steps, "coupled_seconds_per_time_unit": coupled_cost / dt,
         "edges": plan.edges, "fluid_particles": report.fluid_particles, "grains": grains,
         "coupled_seconds_per_step": coupled_cost, "fluid_alone_seconds_per_step": alone_cost,
