@@ -259,6 +259,9 @@ struct Respa {
     virial: f64,
     outer_force: Vec<Vec3>,
     outer_torque: Vec<Vec3>,
+    /// The outer forces and torques are still to be read by a step's opening half kick (they
+    /// are dead between that kick and the next evaluation, which starts them from zero).
+    outer_live: bool,
     /// Scratch for re-sorting the outer forces.
     scratch: Vec<Vec3>,
 }
@@ -268,9 +271,13 @@ impl Respa {
         !self.fields.fields().is_empty()
     }
 
-    /// The outer forces and torques re-sorted with the particles.
+    /// The outer forces and torques re-sorted with the particles (where they are still to be
+    /// read).
     fn particles_reordered(&mut self, new_to_old: &[u32]) {
         self.fields.particles_reordered(new_to_old);
+        if !self.outer_live {
+            return;
+        }
         for array in [&mut self.outer_force, &mut self.outer_torque] {
             if array.len() == new_to_old.len() {
                 self.scratch.clear();
@@ -404,8 +411,9 @@ impl Simulation {
     /// on it.
     ///
     /// Within the run, each step's closing half kick and the next step's opening half kick and
-    /// drift are one pass over the particles (the same arithmetic in the same order as
-    /// [`Simulation::advance`] step by step, so the same results); the run ends on a full step.
+    /// drift are one pass over the particles (with r-RESPA, the two half kicks of the outer
+    /// forces), the same arithmetic in the same order as [`Simulation::advance`] step by step,
+    /// so the same results; the run ends on a full step.
     /// A blow-up error therefore comes with the particles as that pass left them, drifted.
     pub fn run(&mut self, steps: u64) -> Result<(), SimError> {
         let mut left = steps;
@@ -460,7 +468,7 @@ impl Simulation {
 
     fn advance_untimed(&mut self, more: bool) -> Result<(), SimError> {
         if self.inner.active() {
-            return self.advance_respa();
+            return self.advance_respa(more);
         }
         if !self.forces_current {
             self.update_stale_neighbors()?;
@@ -488,8 +496,9 @@ impl Simulation {
 
     /// One step of r-RESPA: a half kick with the outer forces, n inner velocity-Verlet steps of
     /// Δt / n with the inner forces (each with its drift, neighbour update and inner
-    /// evaluation), the outer forces at the new positions, and their second half kick.
-    fn advance_respa(&mut self) -> Result<(), SimError> {
+    /// evaluation), the outer forces at the new positions, and their second half kick; with
+    /// `more`, that kick's pass also makes the next step's opening one.
+    fn advance_respa(&mut self, more: bool) -> Result<(), SimError> {
         if !self.forces_current {
             self.update_stale_neighbors()?;
             self.compute_inner(self.step * self.inner.steps as u64)?;
@@ -497,7 +506,9 @@ impl Simulation {
         }
         let dt = self.scheme.dt();
         let h = dt / self.inner.steps as f64;
-        self.kick_outer(0.5 * dt);
+        if !std::mem::take(&mut self.started_next) {
+            self.kick_outer::<false, true>(0.5 * dt);
+        }
         let mut finite = true;
         let n = self.inner.steps as u64;
         // Each inner step's closing half kick and the next one's opening kick and drift are
@@ -512,7 +523,12 @@ impl Simulation {
         }
         self.step += 1;
         self.compute_outer()?;
-        finite &= self.kick_outer(0.5 * dt);
+        finite &= if more {
+            self.started_next = true;
+            self.kick_outer::<true, true>(0.5 * dt)
+        } else {
+            self.kick_outer::<true, false>(0.5 * dt)
+        };
         self.check_finite(finite)
     }
 
@@ -569,14 +585,17 @@ impl Simulation {
         finite
     }
 
-    /// Reflects the particles that crossed a closed face (with a reflection rule).
+    /// Reflects the particles that crossed a closed face (with a reflection rule), in parallel.
     fn reflect_at_closed_faces(&mut self) {
         if let Some(rule) = self.reflection {
             let domain = &self.domain;
             let (x, v, _, _) = self.particles.integration_arrays();
-            for (x, v) in x.iter_mut().zip(v.iter_mut()) {
-                self.reflections += domain.reflect(x, v, rule) as u64;
-            }
+            let reflected: u64 = (x.par_chunks_mut(PARALLEL_CHUNK).zip(v.par_chunks_mut(PARALLEL_CHUNK)))
+                .map(|(x, v)| {
+                    x.iter_mut().zip(v.iter_mut()).map(|(x, v)| domain.reflect(x, v, rule) as u64).sum::<u64>()
+                })
+                .sum();
+            self.reflections += reflected;
         }
     }
 
@@ -587,10 +606,22 @@ impl Simulation {
         p.rotates() && p.spinning_ids().len() * SPARSE_SPIN_FRACTION >= p.len()
     }
 
-    /// The half kick of the outer forces (r-RESPA); returns whether every v, x and ω is finite.
-    fn kick_outer(&mut self, half_dt: f64) -> bool {
+    /// The half kicks of the outer forces (r-RESPA) in one pass: with `FINISH`, the closing one
+    /// of the step that computed them and the blow-up probe; with `START`, the opening one of
+    /// the next step, which reads them for the last time and zeroes the forces. Returns whether
+    /// every v, x and ω was finite after the closing kick (true without `FINISH`).
+    fn kick_outer<const FINISH: bool, const START: bool>(&mut self, half_dt: f64) -> bool {
         let (x, v, _, inv_m) = self.particles.integration_arrays();
-        kick(v, x, &self.inner.outer_force, inv_m, half_dt) & self.kick_rotation(half_dt, true)
+        let finite = kick::<FINISH, START>(v, x, &mut self.inner.outer_force, inv_m, half_dt);
+        let mut spin_finite = true;
+        if FINISH {
+            spin_finite = self.kick_rotation(half_dt, true);
+        }
+        if START {
+            self.kick_rotation(half_dt, true);
+            self.inner.outer_live = false;
+        }
+        finite & spin_finite
     }
 
     /// The neighbour update after a drift, passing a re-sort on to the force fields.
@@ -732,11 +763,14 @@ impl Simulation {
     /// Evaluates the outer fields of r-RESPA (at step [`Simulation::step`], length Δt) into
     /// their own force and torque arrays.
     fn compute_outer(&mut self) -> Result<(), SimError> {
-        let Respa { outer_force, outer_torque, .. } = &mut self.inner;
-        outer_force.clear();
-        outer_force.resize(self.particles.len(), Vec3::ZERO);
-        outer_torque.clear();
-        outer_torque.resize(self.particles.torques().len(), Vec3::ZERO);
+        let Respa { outer_force, outer_torque, outer_live, .. } = &mut self.inner;
+        // The opening half kick zeroed the forces it read; a first evaluation, or one after the
+        // particles were handed out, starts them from zero here.
+        if *outer_live || outer_force.len() != self.particles.len() {
+            zeroed(outer_force, self.particles.len());
+        }
+        zeroed(outer_torque, self.particles.torques().len());
+        *outer_live = true;
         let view = self.particles.split_for_forces(None, None)?.view;
         let split = ForceSplit { view, force: outer_force, torque: outer_torque };
         let ctx =
@@ -889,16 +923,43 @@ fn evaluate(
     Ok((out.energy, out.virial))
 }
 
-/// v += `half_dt` · f/m for every particle; returns whether every v and x is finite.
-fn kick(v: &mut [Vec3], x: &[Vec3], f: &[Vec3], inv_m: &[f64], half_dt: f64) -> bool {
-    let probe = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter().zip(inv_m)).with_min_len(PARALLEL_CHUNK).fold(
+/// v += `half_dt` · f/m for every particle, once with `FINISH` (then the probe of v and x) and
+/// once more with `START` (which zeroes f as it is read for the last time); returns whether
+/// every v and x was finite after the first (true without `FINISH`).
+fn kick<const FINISH: bool, const START: bool>(
+    v: &mut [Vec3],
+    x: &[Vec3],
+    f: &mut [Vec3],
+    inv_m: &[f64],
+    half_dt: f64,
+) -> bool {
+    let pass = v.par_iter_mut().zip(x.par_iter()).zip(f.par_iter_mut().zip(inv_m)).with_min_len(PARALLEL_CHUNK);
+    let probe = pass.fold(
         || Vec3::ZERO,
-        |probe, ((v, x), (f, inv_m))| {
-            *v += (half_dt * inv_m) * *f;
-            probe + non_finite_probe(*v) + non_finite_probe(*x)
+        |mut probe, ((v, x), (f, inv_m))| {
+            let dv = (half_dt * inv_m) * *f;
+            if FINISH {
+                *v += dv;
+                probe += non_finite_probe(*v) + non_finite_probe(*x);
+            }
+            if START {
+                *v += dv;
+                *f = Vec3::ZERO;
+            }
+            probe
         },
     );
     probe.reduce(|| Vec3::ZERO, |a, b| a + b) == Vec3::ZERO
+}
+
+/// Sets `array` to `len` zeros (in parallel where it already holds that many).
+fn zeroed(array: &mut Vec<Vec3>, len: usize) {
+    if array.len() == len {
+        array.par_iter_mut().with_min_len(PARALLEL_CHUNK).for_each(|a| *a = Vec3::ZERO);
+    } else {
+        array.clear();
+        array.resize(len, Vec3::ZERO);
+    }
 }
 
 /// Zero for a finite vector, NaN in a component that is infinite or NaN: summed over the

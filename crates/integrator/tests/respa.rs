@@ -3,7 +3,7 @@
 //! plain velocity-Verlet cannot take.
 
 use dpd_core::dpd::{DpdKernel, DpdPair};
-use dpd_core::{init, Domain, PairField, ParticleInit, Particles, Species, Vec3};
+use dpd_core::{init, Boundary, Domain, PairField, ParticleInit, Particles, Reflection, Species, Vec3};
 use integrator::{SimError, Simulation};
 
 mod common;
@@ -36,6 +36,37 @@ fn the_inner_loop_alone_is_velocity_verlet_at_the_inner_step_bit_for_bit() {
     assert_eq!(respa.potential_energy(), plain.potential_energy());
     assert_eq!(respa.field_step::<PairField<DpdKernel>>(), Some(25 * n as u64));
     assert_eq!(plain.field_step::<PairField<DpdKernel>>(), Some(25 * n as u64));
+}
+
+#[test]
+fn a_run_gives_the_same_bits_as_its_steps_one_by_one() {
+    // Within `run`, a step's closing outer half kick and the next step's opening one are one
+    // pass, which zeroes the outer forces as it reads them: the same arithmetic as `advance`
+    // step by step, here through neighbour re-sorts and reflections at closed faces.
+    let domain =
+        Domain::new(Vec3::ZERO, Vec3::splat(5.0), [Boundary::Periodic, Boundary::Periodic, Boundary::Closed]).unwrap();
+    let fluid = init::random_fluid(&domain, 3.0, 1.0, 11).unwrap();
+    let soft = || PairField::new(DpdKernel::fluid(DpdPair::new(5.0, 1.0, 1.0).unwrap(), 1.0).unwrap()).unwrap();
+    let build = || {
+        Simulation::builder(fluid.clone(), domain.clone())
+            .time_step(0.04)
+            .seed(5)
+            .reflect_at_closed_faces(Reflection::BounceBack)
+            .force(fluid_field())
+            .inner_force(soft())
+            .inner_steps(3)
+            .build()
+            .unwrap()
+    };
+    let (mut together, mut one_by_one) = (build(), build());
+    together.run(40).unwrap();
+    for _ in 0..40 {
+        one_by_one.advance().unwrap();
+    }
+    assert_eq!(together.particles().state_hash(), one_by_one.particles().state_hash());
+    assert_eq!(together.potential_energy(), one_by_one.potential_energy());
+    assert!(together.reflections() > 0 && together.neighbor().rebuild_count() > 2);
+    assert_eq!(together.reflections(), one_by_one.reflections());
 }
 
 /// Two unit masses at unit separation, at rest, joined by a soft spring (k = 1) and a stiff one
