@@ -108,6 +108,29 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// A fluid channel holding nearly every particle reuses the re-sort's grid and drops the few
+    /// others (grains) from the rows whose stencil holds one: the list is still exactly the
+    /// brute-force one, next to a long grain-fluid channel built on its own grid.
+    #[test]
+    fn a_channel_of_nearly_every_particle_drops_the_others_exactly(edge in 4.0..9.0f64, every in 9usize..300,
+                                                                  seed in any::<u64>()) {
+        let domain = domain_of(Vec3::splat(edge), true);
+        let mut p = random_particles_of(&domain, (3.0 * domain.volume()) as usize, seed,
+                                        |k| if k % every == 0 { 1 } else { 0 });
+        let (fluid, grains) = (SpeciesSet::of(&[Species(0)]), SpeciesSet::of(&[Species(1)]));
+        let (within, between) = (ChannelSpec::within(fluid, 1.0), ChannelSpec::between(grains, fluid, 1.8));
+        let mut verlet = VerletList::new(0.0).unwrap();
+        let ff = verlet.add_channel(within, &domain).unwrap();
+        let gf = verlet.add_channel(between, &domain).unwrap();
+        verlet.update(&mut p, &domain).unwrap();
+        prop_assert_eq!(verlet.pairs(ff).canonical_pairs(), brute(&p, &domain, &within));
+        prop_assert_eq!(verlet.pairs(gf).canonical_pairs(), brute(&p, &domain, &between));
+    }
+}
+
 /// Checks that every pair of a direct row of `list` within `cutoff` (by the minimum image) is
 /// its own minimum image, bitwise; returns how many rows are direct.
 fn check_direct_rows(list: &PairList, p: &Particles, domain: &Domain, cutoff: f64) -> Result<usize, TestCaseError> {

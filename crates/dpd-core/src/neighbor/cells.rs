@@ -62,6 +62,9 @@ pub struct CellList {
     /// ([`CellList::take_order_for_sorting`]): a build on the same grid keeping every particle need
     /// not bin again.
     presorted: bool,
+    /// Where a build reuses the re-sort's grid for a channel that does not take every particle
+    /// as a partner: bit k of word k / 64 is set where slot k (particle k) is not a partner.
+    others: Vec<u64>,
 }
 
 /// The settings of one pair search, shared by the pieces that run it.
@@ -83,8 +86,11 @@ struct Search<'a> {
     /// Every binned particle's position lies inside the box (its binned copy is itself).
     members_inside: bool,
     /// Particles that are not the channel's partners are binned too (the re-sort's grid
-    /// reused): each row drops them from its partners.
+    /// reused): a row whose stencil holds one ([`CellList::others`]) drops them from its
+    /// partners.
     filter_partners: bool,
+    /// [`CellList::others`] where `filter_partners`.
+    others: &'a [u64],
 }
 
 impl Search<'_> {
@@ -179,6 +185,24 @@ fn close_up(pieces: &mut [Piece], rows_per_piece: usize, partners: &mut Vec<u32>
         partners[at..at + piece.overflow_len].copy_from_slice(&piece.overflow[..piece.overflow_len]);
     }
     len
+}
+
+/// Whether any bit of `words` (bit k in word k / 64) in `range` is set.
+fn any_bit(words: &[u64], range: Range<usize>) -> bool {
+    if range.is_empty() {
+        return false;
+    }
+    let (first, last) = (range.start / 64, (range.end - 1) / 64);
+    (first..=last).any(|w| {
+        let mut word = words[w];
+        if w == first {
+            word &= u64::MAX << (range.start % 64);
+        }
+        if w == last {
+            word &= u64::MAX >> (63 - (range.end - 1) % 64);
+        }
+        word != 0
+    })
 }
 
 /// Grows `partners` to `len` entries; where the capacity must grow, to a sixteenth more than
@@ -414,6 +438,7 @@ impl CellList {
             + vec_bytes(&self.slot_of)
             + vec_bytes(&self.fill)
             + vec_bytes(&self.pieces)
+            + vec_bytes(&self.others)
             + pieces
     }
 
@@ -472,7 +497,7 @@ impl CellList {
         let n = positions.len();
         // Counted only where the grid could serve: other builds bin the partners anyway.
         let partner_count = (self.presorted && self.binned_cell == radius && self.members.len() == n)
-            .then(|| species.par_iter().with_min_len(16 * 1024).filter(|&&s| spec.in_second(s)).count());
+            .then(|| self.mark_others(species, spec));
         let reuse = partner_count.is_some_and(|count| count >= n - n / MAY_FILTER_ONE_IN);
         let filter_partners = reuse && partner_count != Some(n);
         if !reuse {
@@ -527,6 +552,7 @@ impl CellList {
             row_bound,
             members_inside,
             filter_partners,
+            others: if filter_partners { &self.others } else { &[] },
         };
         // Rows are independent, so the list does not depend on how they are split. On several
         // threads, pieces of rows are built in parallel, each into its own region of the partner
@@ -569,6 +595,18 @@ impl CellList {
         if spec.slot_rows {
             out.note_slot_rows();
         }
+    }
+
+    /// Sets [`CellList::others`] for `spec` on the re-sort's grid (slot k holds particle k) and
+    /// returns the number of partners.
+    fn mark_others(&mut self, species: &[Species], spec: &ChannelSpec) -> usize {
+        let mut words = std::mem::take(&mut self.others);
+        (species.par_chunks(64).with_min_len(256))
+            .map(|word| (word.iter().enumerate()).fold(0u64, |w, (k, &s)| w | ((!spec.in_second(s) as u64) << k)))
+            .collect_into_vec(&mut words);
+        let others: usize = words.iter().map(|w| w.count_ones() as usize).sum();
+        self.others = words;
+        species.len() - others
     }
 
     /// Builds the rows of `pieces` (consecutive) in parallel, each into its region of `partners`
@@ -709,6 +747,8 @@ impl CellList {
         // Whether the cached cell's spans all lie in the primary image (rows found through them
         // are direct when the positions scanned are the particles' own).
         let mut spans_direct = false;
+        // Whether the cached cell's spans hold a particle that is not a partner (to be dropped).
+        let mut spans_hold_others = false;
         // In place, row i is slot i: its cell (and the cell's coordinates) are found by walking
         // the cell starts forward.
         let mut walked_cell = if IN_ORDER {
@@ -749,6 +789,8 @@ impl CellList {
                         spans_direct &= strips.iter().all(|strip| strip.shift == Vec3::ZERO);
                     }
                     candidates_per_row = spans.iter().map(|span| span.last - span.first).sum();
+                    spans_hold_others = search.filter_partners
+                        && spans.iter().any(|span| any_bit(search.others, span.first..span.last));
                     widest = widest.max(candidates_per_row + VECTOR_SLACK);
                     cached_cell = cell;
                 }
@@ -792,7 +834,7 @@ impl CellList {
                     };
                 }
                 let excluded_row = spec.excluded.contains(species[i]);
-                if search.filter_partners || excluded_row {
+                if spans_hold_others || excluded_row {
                     // Branch-free, like the candidates' compaction.
                     let mut kept = row_start;
                     for k in row_start..len {
