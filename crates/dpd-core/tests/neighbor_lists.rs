@@ -111,23 +111,35 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
 
-    /// A fluid channel holding nearly every particle reuses the re-sort's grid and drops the few
-    /// others (grains) from the rows whose stencil holds one: the list is still exactly the
-    /// brute-force one, next to a long grain-fluid channel built on its own grid.
+    /// Channels holding nearly every particle search the re-sort's grid (through more of its
+    /// cells for a longer cutoff, where the box holds enough of them) and drop the few others
+    /// (grains) from the rows whose stencil holds one: every list is still exactly the
+    /// brute-force one, whether a build searched the grid or binned its own cells.
     #[test]
-    fn a_channel_of_nearly_every_particle_drops_the_others_exactly(edge in 4.0..9.0f64, every in 9usize..300,
-                                                                  seed in any::<u64>()) {
-        let domain = domain_of(Vec3::splat(edge), true);
+    fn channels_of_nearly_every_particle_on_the_resort_grid_are_exact(edge in 9.5..13.0f64, every in 9usize..300,
+                                                                     seed in any::<u64>()) {
+        let domain = domain_of(Vec3::new(edge, 0.8 * edge, edge), true);
         let mut p = random_particles_of(&domain, (3.0 * domain.volume()) as usize, seed,
                                         |k| if k % every == 0 { 1 } else { 0 });
         let (fluid, grains) = (SpeciesSet::of(&[Species(0)]), SpeciesSet::of(&[Species(1)]));
-        let (within, between) = (ChannelSpec::within(fluid, 1.0), ChannelSpec::between(grains, fluid, 1.8));
+        let specs = [
+            ChannelSpec::between(grains, fluid, 3.7),
+            ChannelSpec::within(fluid, 1.0),
+            ChannelSpec::within(grains, 2.5),
+            ChannelSpec::within(fluid, 2.2),
+            ChannelSpec::between(grains, fluid, 1.8),
+        ];
         let mut verlet = VerletList::new(0.0).unwrap();
-        let ff = verlet.add_channel(within, &domain).unwrap();
-        let gf = verlet.add_channel(between, &domain).unwrap();
-        verlet.update(&mut p, &domain).unwrap();
-        prop_assert_eq!(verlet.pairs(ff).canonical_pairs(), brute(&p, &domain, &within));
-        prop_assert_eq!(verlet.pairs(gf).canonical_pairs(), brute(&p, &domain, &between));
+        let ids: Vec<_> = specs.iter().map(|&spec| verlet.add_channel(spec, &domain).unwrap()).collect();
+        for round in 0..2 {
+            verlet.update(&mut p, &domain).unwrap();
+            for (spec, &id) in specs.iter().zip(&ids) {
+                prop_assert_eq!(verlet.pairs(id).canonical_pairs(), brute(&p, &domain, spec), "round {}: {:?}", round, spec);
+            }
+            for x in p.positions_mut() {
+                x.x += 0.3;
+            }
+        }
     }
 }
 

@@ -298,6 +298,10 @@ impl Candidates<'_> {
 /// is not its partner.
 const MAY_FILTER_ONE_IN: usize = 8;
 
+/// The longest stencil reach (in cells along each axis) at which a channel of a longer radius
+/// searches the re-sort's grid instead of binning its own cells.
+const MAX_GRID_REACH: i32 = 5;
+
 /// Spare partner slots past a row's candidates, for the vector filter's last group.
 const VECTOR_SLACK: usize = 3;
 
@@ -490,20 +494,25 @@ impl CellList {
         out: &mut PairList,
     ) {
         let (positions, species, radii) = (particles.positions(), particles.species(), particles.radii());
-        let (reach, aliased) = (1, Self::aliased(domain, radius));
         // The re-sort's grid (every particle binned) serves a channel that takes nearly every
         // particle as a partner too: the few others are dropped from each row's partners
-        // (`filter_partners`), which costs less than binning the channel's own copies.
+        // (`filter_partners`), which costs less than binning the channel's own copies. A longer
+        // radius than the grid's is searched through a stencil of more of its cells.
         let n = positions.len();
+        let grid_reach =
+            (self.presorted && self.members.len() == n).then(|| self.reach_on_grid(domain, radius)).flatten();
         // Counted only where the grid could serve: other builds bin the partners anyway.
-        let partner_count = (self.presorted && self.binned_cell == radius && self.members.len() == n)
-            .then(|| self.mark_others(species, spec));
+        let partner_count = grid_reach.map(|_| self.mark_others(species, spec));
         let reuse = partner_count.is_some_and(|count| count >= n - n / MAY_FILTER_ONE_IN);
         let filter_partners = reuse && partner_count != Some(n);
+        let (reach, aliased) = match (reuse, grid_reach) {
+            (true, Some(reach)) if reach > 1 => (reach, false),
+            _ => (1, Self::aliased(domain, radius)),
+        };
         if !reuse {
+            // Binning replaces the re-sort's grid.
             self.bin(positions, domain, radius, |i| spec.in_second(species[i]));
         }
-        self.presorted = false;
         // Particles already stored cell by cell and inside the box (as the Verlet list leaves
         // them after its re-sort) are scanned in place; otherwise from binned copies. Whether
         // they lie inside was noted by the binning, of these positions or (a re-sort's grid) of
@@ -595,6 +604,28 @@ impl CellList {
         if spec.slot_rows {
             out.note_slot_rows();
         }
+    }
+
+    /// The stencil reach at which the grid, binned last for a radius of `binned_cell`, covers a
+    /// search radius `radius`: 1 for that radius itself; for a longer one the fewest cells that
+    /// span it (cells are at least `binned_cell` wide), at most [`MAX_GRID_REACH`], where every
+    /// periodic axis holds more than twice that many cells (so that no offset aliases).
+    fn reach_on_grid(&self, domain: &Domain, radius: f64) -> Option<i32> {
+        if radius == self.binned_cell {
+            return Some(1);
+        }
+        let cells = radius / self.binned_cell;
+        if !(cells > 1.0 && cells <= MAX_GRID_REACH as f64) {
+            return None;
+        }
+        let reach = cells.ceil() as i32;
+        (0..3).all(|k| !domain.is_periodic(k) || self.dims[k] as i32 > 2 * reach).then_some(reach)
+    }
+
+    /// Ends the builds on the re-sort's grid ([`CellList::take_order_for_sorting`]): later
+    /// builds bin again (the particles may have moved).
+    pub(crate) fn release_sorting_grid(&mut self) {
+        self.presorted = false;
     }
 
     /// Sets [`CellList::others`] for `spec` on the re-sort's grid (slot k holds particle k) and

@@ -25,6 +25,8 @@ pub struct VerletList {
     rebuilds: u64,
     /// Reused by the rebuild check: the largest squared displacement of each piece.
     piece_largest: Vec<f64>,
+    /// The channels in the order of their builds (reused).
+    order: Vec<usize>,
 }
 
 impl VerletList {
@@ -42,6 +44,7 @@ impl VerletList {
             reordered: false,
             rebuilds: 0,
             piece_largest: Vec::new(),
+            order: Vec::new(),
         })
     }
 
@@ -84,12 +87,16 @@ impl VerletList {
     }
 
     fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {
-        // The channel of the finest cutoff is built first: its build can reuse the binning of
-        // the re-sort's grid, which the next build replaces. (Each list is independent of the
-        // order the channels are built in.)
-        let finest = self.channels.iter().enumerate().min_by(|(_, a), (_, b)| a.0.cutoff.total_cmp(&b.0.cutoff));
-        let first = finest.map(|(k, _)| k);
-        if let (true, Some((_, (spec, _)))) = (self.sort, finest) {
+        // The channels are built from the finest cutoff up: the re-sort's grid is binned for the
+        // finest, and the builds that take nearly every particle as partners search it (through
+        // more of its cells for a longer cutoff) until one bins its own cells, replacing it. (Each
+        // list is the same whatever the order; the order of a row's partners depends on the grid.)
+        self.order.clear();
+        self.order.extend(0..self.channels.len());
+        let cutoff = |k: usize| self.channels[k].0.cutoff;
+        self.order.sort_by(|&a, &b| cutoff(a).total_cmp(&cutoff(b)));
+        let finest = self.order.first().map(|&k| &self.channels[k]);
+        if let (true, Some((spec, _))) = (self.sort, finest) {
             // Positions are wrapped into the box by the re-sort's own pass.
             let cell = CellList::cell_size(domain, spec.cutoff + self.skin);
             if let Some(i) = self.cells.bin_for_sorting(particles.positions(), domain, cell) {
@@ -101,11 +108,11 @@ impl VerletList {
         } else {
             particles.wrap_into(domain)?;
         }
-        let order = first.into_iter().chain((0..self.channels.len()).filter(|&k| Some(k) != first));
-        for k in order {
+        for &k in &self.order {
             let (spec, list) = &mut self.channels[k];
             self.cells.build(particles, domain, spec, spec.cutoff + self.skin, list);
         }
+        self.cells.release_sorting_grid();
         // The reference positions serve the displacement check; with no skin every update
         // rebuilds and they are not needed.
         self.reference.clear();
@@ -200,5 +207,6 @@ impl Neighbor for VerletList {
             + self.cells.heap_bytes()
             + vec_bytes(&self.reference)
             + vec_bytes(&self.permutation)
+            + vec_bytes(&self.order)
     }
 }
