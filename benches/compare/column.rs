@@ -11,8 +11,12 @@
 //! fluid walls). Both run `--equilibrate` untimed steps, then `--steps` timed ones, the two
 //! alternating every `--chunk` steps so the machine's drift weighs on both alike.
 //!
+//! `--preset table2 --inner-steps 3` takes the table2 composition instead (its r-RESPA step, as
+//! the reduced table2 run of docs/validation.md steps it).
+//!
 //! ```text
 //! cargo run --release --example compare_column -- --fluid 200000 --threads 1
+//! cargo run --release --example compare_column -- --preset table2 --fluid 250000 --inner-steps 3
 //! ```
 //!
 //! Prints one JSON line with both costs per step, their ratio, and the counts; stderr gets where
