@@ -287,6 +287,13 @@ fn a_crashed_run_resumes_bitwise() {
 }
 
 #[test]
+fn a_run_crashed_before_its_first_settling_checkpoint_resumes_from_the_relaxed_state() {
+    // The crash comes at the first record, long before the first checkpoint of settling: the
+    // run resumes from the relaxed state it checkpointed before its first step.
+    crash_and_resume("relaxed", &short(), 0);
+}
+
+#[test]
 fn a_crashed_run_with_inner_steps_resumes_bitwise() {
     // r-RESPA: the grains' forces on 4 inner steps, whose contact history counts inner steps.
     let mut scenario = short();

@@ -382,7 +382,8 @@ pub struct OutputSettings {
     /// Whether the fluid goes into the trajectory too (large).
     #[serde(default)]
     pub trajectory_fluid: bool,
-    /// Steps between checkpoints (0: none).
+    /// Steps between checkpoints of the settling stage (0: none); the relaxed state before its
+    /// first step is checkpointed too.
     pub checkpoint_every: u64,
 }
 

@@ -355,6 +355,7 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
         }
         _ => None,
     };
+    let fresh = resumed.is_none();
     let mut ckpt = match resumed {
         Some(saved) => {
             if let Some(file) = path(files::TRAJECTORY) {
@@ -394,6 +395,13 @@ pub fn run(scenario: &Scenario, options: &RunOptions, observer: &mut dyn Observe
             }
         }
     };
+
+    // The relaxed state is the first checkpoint: a run stopped before its first settling
+    // checkpoint resumes from it without the calibration, the mixing and the relaxation (the
+    // settling stage starts from this state either way, so the trajectory is the same).
+    if let (true, true, Some(file)) = (fresh, scenario.output.checkpoint_every > 0, path(files::CHECKPOINT)) {
+        checkpoint::write_atomically(&file, &checkpoint::encode(&ckpt)?)?;
+    }
 
     // Stage 2.
     let mut sim = rebuild(scenario, &plan, &ckpt.mean_force, &ckpt.state, &domain, Stage::Settle)?;
