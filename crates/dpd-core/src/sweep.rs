@@ -277,6 +277,13 @@ impl<K: PairKernel> Sweep<'_, K> {
                     prefetch(positions.as_ptr().wrapping_add(ahead));
                     prefetch(p.velocities.as_ptr().wrapping_add(ahead));
                     prefetch(self.forces.address(ahead));
+                    prefetch(p.ids.as_ptr().wrapping_add(ahead));
+                    if !UNIFORM {
+                        prefetch(species.as_ptr().wrapping_add(ahead));
+                    }
+                    if RADIUS_RULE {
+                        prefetch(radii.as_ptr().wrapping_add(ahead));
+                    }
                 }
                 let d = xi - positions[j];
                 let r = if direct { d } else { domain.minimum_image(d) };
