@@ -4,7 +4,7 @@
 use crate::error::{CoreError, Result};
 use crate::force::{Accumulators, Channels, ForceField, StepContext};
 use crate::neighbor::SpeciesSet;
-use crate::particles::ParticleView;
+use crate::particles::{ParticleView, Species};
 use crate::Vec3;
 use rayon::prelude::*;
 
@@ -39,6 +39,47 @@ pub fn add_per_particle(force: &mut [Vec3], add: impl Fn(usize) -> Option<(Vec3,
                 sum += e;
             }
         }
+        *energy = sum;
+    });
+    energies.iter().sum()
+}
+
+/// [`add_per_particle`] for a field that acts on the particles of the species in `set` alone
+/// (`species`: each particle's species): only those are visited
+/// ([`SpeciesSet::for_each_member`]), so a force on a few grains among many fluid particles
+/// costs a small fraction of a nanosecond a fluid particle. The same forces and energy, bit for
+/// bit, as [`add_per_particle`] with the same `add`, where `add` gives `None` for every particle
+/// of another species (particles past the end of `species` are not visited).
+///
+/// ```
+/// use dpd_core::{body::add_per_member, Species, SpeciesSet, Vec3};
+/// let mut species = vec![Species(0); 10_000];
+/// species[42] = Species(1);
+/// let mut force = vec![Vec3::ZERO; 10_000];
+/// let grains = SpeciesSet::of(&[Species(1)]);
+/// let energy = add_per_member(&mut force, &species, grains, |i| Some((Vec3::Z, 2.0 * i as f64)));
+/// assert_eq!((energy, force[42].z, force[43].z), (84.0, 1.0, 0.0));
+/// ```
+pub fn add_per_member(
+    force: &mut [Vec3],
+    species: &[Species],
+    set: SpeciesSet,
+    add: impl Fn(usize) -> Option<(Vec3, f64)> + Sync + Copy,
+) -> f64 {
+    let piece = piece_length(force.len());
+    let mut energies = [0.0f64; PIECES];
+    let add = &add;
+    force.par_chunks_mut(piece).zip(energies.par_iter_mut()).enumerate().for_each(|(k, (forces, energy))| {
+        let (add, start) = (*add, k * piece);
+        let end = (start + forces.len()).min(species.len());
+        // In a local, as in add_per_particle: the same additions in the same order.
+        let mut sum = 0.0;
+        set.for_each_member(species.get(start..end).unwrap_or(&[]), start, |i| {
+            if let Some((push, e)) = add(i) {
+                forces[i - start] += push;
+                sum += e;
+            }
+        });
         *energy = sum;
     });
     energies.iter().sum()
@@ -147,11 +188,9 @@ impl ForceField for Gravity {
         out: &mut Accumulators<'_>,
     ) -> Result<()> {
         let (gravity, species, masses, radii, positions) = (*self, p.species, p.masses, p.radii, p.positions);
-        out.energy += add_per_particle(&mut out.force[..p.len()], move |i| {
-            gravity.species.contains(species[i]).then(|| {
-                let weight = gravity.weight(masses[i], radii[i]);
-                (weight, -weight.dot(positions[i]))
-            })
+        out.energy += add_per_member(&mut out.force[..p.len()], species, gravity.species, move |i| {
+            let weight = gravity.weight(masses[i], radii[i]);
+            Some((weight, -weight.dot(positions[i])))
         });
         Ok(())
     }
@@ -161,8 +200,8 @@ impl ForceField for Gravity {
     fn constant_force(&self, p: &ParticleView<'_>, force: &mut [Vec3]) -> bool {
         let (gravity, species, masses, radii) = (*self, p.species, p.masses, p.radii);
         force.fill(Vec3::ZERO);
-        add_per_particle(&mut force[..p.len()], move |i| {
-            gravity.species.contains(species[i]).then(|| (gravity.weight(masses[i], radii[i]), 0.0))
+        add_per_member(&mut force[..p.len()], species, gravity.species, move |i| {
+            Some((gravity.weight(masses[i], radii[i]), 0.0))
         });
         true
     }
@@ -302,6 +341,41 @@ mod tests {
         assert_eq!(one.1, two.1);
         let expected = |i: usize| if i % 7 == 3 { 0.0 } else { -(i as f64 * 0.618_033_988_749).fract() };
         assert!(one.1.iter().enumerate().all(|(i, f)| f.z == expected(i)));
+    }
+
+    /// Visiting only the members of a species set gives the forces and the energy that visiting
+    /// every particle does, to the bit, on one thread and on two: few members spread thinly (a
+    /// column's grains), members in runs, three species of the set and none.
+    #[test]
+    fn per_member_forces_are_the_per_particle_ones() {
+        let n = 300_001;
+        let species: Vec<Species> = (0..n)
+            .map(|i| match i % 131 {
+                7 => Species(1),
+                40..=46 => Species((2 + i % 2) as u16),
+                _ => Species(0),
+            })
+            .collect();
+        let push = |i: usize| {
+            let x = (i as f64 * 0.618_033_988_749).fract();
+            (Vec3::new(x, 0.0, -1.0), 1.0 / (1.0 + x))
+        };
+        for set in [SpeciesSet::of(&[Species(1)]), SpeciesSet::of(&[Species(1), Species(2), Species(3)]), SpeciesSet(0)]
+        {
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let (mut every, mut members) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+                let (e_every, e_members) = pool.install(|| {
+                    let by_species = |i: usize| set.contains(species[i]).then(|| push(i));
+                    (
+                        add_per_particle(&mut every, by_species),
+                        add_per_member(&mut members, &species, set, |i| Some(push(i))),
+                    )
+                });
+                assert_eq!(e_every.to_bits(), e_members.to_bits());
+                assert_eq!(every, members);
+            }
+        }
     }
 
     /// A gravity's constant force is what its evaluation adds to zeros, bit for bit, and the

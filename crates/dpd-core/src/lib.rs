@@ -35,6 +35,7 @@ pub mod pair;
 pub mod particles;
 mod phase;
 mod reach_filter;
+mod species_scan;
 mod sweep;
 pub mod wall;
 

@@ -10,6 +10,7 @@ use crate::Vec3;
 
 /// A species (particle type) index, `0..species_count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+#[repr(transparent)]
 pub struct Species(pub u16);
 
 impl Species {

@@ -7,6 +7,7 @@
 use crate::error::{require_finite, CoreError, Result};
 use crate::force::{Accumulators, Channels, ForceField, StepContext, TimeStepLimit};
 use crate::history::{HistoryEntry, IdHistory};
+use crate::neighbor::SpeciesSet;
 use crate::pair::{Pair, PairKernel, Site};
 use crate::particles::{ParticleView, Particles, Species};
 use crate::Vec3;
@@ -80,8 +81,11 @@ pub struct PlaneWalls<K: PairKernel> {
     max_initial_overlap: f64,
     /// The kernel's cutoff of each species against the walls (None: it does not touch them).
     cutoffs: Vec<Option<f64>>,
-    /// Reused: the storage index and wall cutoff of each particle whose species touches the walls.
-    touching: Vec<(u32, f64)>,
+    /// The species with a cutoff against the walls, where all are below 64 (else None, and the
+    /// particles that may touch the walls are found one by one).
+    touching_species: Option<SpeciesSet>,
+    /// Reused: the storage index of each particle whose species touches the walls.
+    touching: Vec<u32>,
 }
 
 impl<K: PairKernel> PlaneWalls<K> {
@@ -102,7 +106,11 @@ impl<K: PairKernel> PlaneWalls<K> {
             });
         }
         let history = planes.iter().map(|_| IdHistory::default()).collect();
-        let cutoffs = (0..kernel.species_count()).map(|s| kernel.cutoff(Species(s), wall_species)).collect();
+        let cutoffs: Vec<Option<f64>> =
+            (0..kernel.species_count()).map(|s| kernel.cutoff(Species(s), wall_species)).collect();
+        let touching: Vec<Species> =
+            (0..).zip(&cutoffs).filter(|(_, c)| c.is_some()).map(|(s, _)| Species(s)).collect();
+        let touching_species = touching.iter().all(|s| s.0 < 64).then(|| SpeciesSet::of(&touching));
         Ok(Self {
             kernel,
             species: wall_species,
@@ -110,6 +118,7 @@ impl<K: PairKernel> PlaneWalls<K> {
             history,
             max_initial_overlap: INITIAL_OVERLAP,
             cutoffs,
+            touching_species,
             touching: Vec::new(),
         })
     }
@@ -218,13 +227,15 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
         self.kernel.begin_step(ctx);
         let with_torque = !out.torque.is_empty();
         // Species that do not touch the walls never get a history, so they are skipped whole:
-        // one pass finds the particles that may (grains among many fluid particles), and each
-        // wall visits only those.
+        // one pass finds the particles that may (grains among many fluid particles: a vector
+        // scan of the species), and each wall visits only those.
         let cutoffs = &self.cutoffs;
+        let cutoff_of = |i: usize| cutoffs.get(p.species[i].index()).copied().flatten();
         self.touching.clear();
-        self.touching.extend(
-            (0..p.len()).filter_map(|i| cutoffs.get(p.species[i].index()).copied().flatten().map(|c| (i as u32, c))),
-        );
+        match self.touching_species {
+            Some(set) => set.for_each_member(p.species, 0, |i| self.touching.push(i as u32)),
+            None => self.touching.extend((0..p.len() as u32).filter(|&i| cutoff_of(i as usize).is_some())),
+        }
         let touching = &self.touching;
         for w in 0..self.planes.len() {
             let plane = self.planes[w];
@@ -232,8 +243,9 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
             let history = &mut self.history[w];
             history.begin(ctx.step, p.len());
             let buffers = &mut history.buffers;
-            for &(i, cutoff) in touching {
+            for &i in touching {
                 let i = i as usize;
+                let Some(cutoff) = cutoff_of(i) else { continue };
                 let id = p.ids[i] as usize;
                 buffers.current[id] = K::History::default();
                 let h = plane.distance(p.positions[i]);
