@@ -72,7 +72,9 @@ pub fn add_per_member(
     force.par_chunks_mut(piece).zip(energies.par_iter_mut()).enumerate().for_each(|(k, (forces, energy))| {
         let (add, start) = (*add, k * piece);
         let end = (start + forces.len()).min(species.len());
-        // In a local, as in add_per_particle: the same additions in the same order.
+        // In a local, as in add_per_particle: the same additions in the same order. (The pieces'
+        // set-up is written out in both: shared through a closure per piece, it cost the dense
+        // loop of add_per_particle 15-20 % in the fluid walls of the default column.)
         let mut sum = 0.0;
         set.for_each_member(species.get(start..end).unwrap_or(&[]), start, |i| {
             if let Some((push, e)) = add(i) {

@@ -84,8 +84,8 @@ pub struct PlaneWalls<K: PairKernel> {
     /// The species with a cutoff against the walls, where all are below 64 (else None, and the
     /// particles that may touch the walls are found one by one).
     touching_species: Option<SpeciesSet>,
-    /// Reused: the storage index of each particle whose species touches the walls.
-    touching: Vec<u32>,
+    /// Reused: the storage index and wall cutoff of each particle whose species touches the walls.
+    touching: Vec<(u32, f64)>,
 }
 
 impl<K: PairKernel> PlaneWalls<K> {
@@ -230,11 +230,11 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
         // one pass finds the particles that may (grains among many fluid particles: a vector
         // scan of the species), and each wall visits only those.
         let cutoffs = &self.cutoffs;
-        let cutoff_of = |i: usize| cutoffs.get(p.species[i].index()).copied().flatten();
+        let with_cutoff = |i: usize| cutoffs.get(p.species[i].index()).copied().flatten().map(|c| (i as u32, c));
         self.touching.clear();
         match self.touching_species {
-            Some(set) => set.for_each_member(p.species, 0, |i| self.touching.push(i as u32)),
-            None => self.touching.extend((0..p.len() as u32).filter(|&i| cutoff_of(i as usize).is_some())),
+            Some(set) => set.for_each_member(p.species, 0, |i| self.touching.extend(with_cutoff(i))),
+            None => self.touching.extend((0..p.len()).filter_map(with_cutoff)),
         }
         let touching = &self.touching;
         for w in 0..self.planes.len() {
@@ -243,9 +243,8 @@ impl<K: PairKernel> ForceField for PlaneWalls<K> {
             let history = &mut self.history[w];
             history.begin(ctx.step, p.len());
             let buffers = &mut history.buffers;
-            for &i in touching {
+            for &(i, cutoff) in touching {
                 let i = i as usize;
-                let Some(cutoff) = cutoff_of(i) else { continue };
                 let id = p.ids[i] as usize;
                 buffers.current[id] = K::History::default();
                 let h = plane.distance(p.positions[i]);
