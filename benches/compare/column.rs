@@ -19,12 +19,16 @@
 //! cargo run --release --example compare_column -- --preset table2 --fluid 250000 --inner-steps 3
 //! ```
 //!
-//! Prints one JSON line with both costs per step, their ratio, and the counts; stderr gets where
-//! each run's time went (`Simulation::timings`, untimed steps included).
+//! Prints one JSON line with both costs per step, their ratio, and the counts, among them each
+//! run's fluid pairs within the DPD cutoff at the end (the fluid alone spreads into the space the
+//! grains held, so it has fewer pairs than the coupled fluid as the run goes on); stderr gets
+//! where each run's time went (`Simulation::timings`, untimed steps included).
 
 use std::time::Instant;
 
 use clap::Parser;
+use dpdem::core::neighbor::CellList;
+use dpdem::core::{ChannelSpec, PairList};
 use dpdem::prelude::*;
 use dpdem::sedimentation::model::{self, Stage};
 use dpdem::sedimentation::{mixing, presets, Plan, Scenario};
@@ -92,6 +96,15 @@ fn interleaved(a: &mut Simulation, b: &mut Simulation, args: &Args) -> Result<(T
     Ok((first, second))
 }
 
+/// Fluid-fluid pairs of `sim` closer than the DPD cutoff (1): the work the DPD field does each
+/// step, which the grains change by confining the fluid to the space around them.
+fn fluid_pairs_within_cutoff(sim: &Simulation) -> usize {
+    let spec = ChannelSpec::within(SpeciesSet::of(&[mixing::FLUID]), 1.0);
+    let mut list = PairList::default();
+    CellList::new().build(sim.particles(), sim.domain(), &spec, 1.0, &mut list);
+    list.len()
+}
+
 /// The plan, the box and the mixed particles of `scenario`.
 fn column(scenario: &Scenario) -> dpdem::sedimentation::Result<(Plan, Domain, (Particles, mixing::MixingReport))> {
     let plan = Plan::new(scenario)?;
@@ -157,6 +170,10 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         "coupled_seconds_per_step": coupled_cost, "fluid_alone_seconds_per_step": alone_cost,
         "ratio": coupled_cost / alone_cost,
         "rebuilds": {"coupled": coupled_run.rebuilds, "fluid_alone": alone_run.rebuilds},
+        "fluid_pairs_within_cutoff": {
+            "coupled": fluid_pairs_within_cutoff(&coupled),
+            "fluid_alone": fluid_pairs_within_cutoff(&alone),
+        },
         "state_hash": {
             "coupled": format!("{:016x}", coupled.particles().state_hash()),
             "fluid_alone": format!("{:016x}", alone.particles().state_hash()),
