@@ -96,12 +96,15 @@ fn interleaved(a: &mut Simulation, b: &mut Simulation, args: &Args) -> Result<(T
     Ok((first, second))
 }
 
-/// Fluid-fluid pairs of `sim` closer than the DPD cutoff (1): the work the DPD field does each
+/// The DPD cutoff r_c of the fluid, in both runs (as the workflow's model sets it).
+const FLUID_CUTOFF: f64 = 1.0;
+
+/// Fluid-fluid pairs of `sim` closer than [`FLUID_CUTOFF`]: the work the DPD field does each
 /// step, which the grains change by confining the fluid to the space around them.
 fn fluid_pairs_within_cutoff(sim: &Simulation) -> usize {
-    let spec = ChannelSpec::within(SpeciesSet::of(&[mixing::FLUID]), 1.0);
+    let spec = ChannelSpec::within(SpeciesSet::of(&[mixing::FLUID]), FLUID_CUTOFF);
     let mut list = PairList::default();
-    CellList::new().build(sim.particles(), sim.domain(), &spec, 1.0, &mut list);
+    CellList::new().build(sim.particles(), sim.domain(), &spec, FLUID_CUTOFF, &mut list);
     list.len()
 }
 
@@ -148,7 +151,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let dpd = DpdKernel::new(particles.species_count(), f.kt)?.with_pair(
         mixing::FLUID,
         mixing::FLUID,
-        DpdPair::new(f.repulsion, f.gamma, 1.0)?,
+        DpdPair::new(f.repulsion, f.gamma, FLUID_CUTOFF)?,
     )?;
     let mut alone = Simulation::builder(fluid_only, domain)
         .seed(scenario.seed)
