@@ -143,6 +143,57 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// A few grains of several radii searching a fluid through three layers of the re-sort's
+    /// cells under a solid-fluid radius rule: each grain's stencil is cut to its own search
+    /// radius around it, and each row still lists exactly the fluid particles closer than
+    /// rule(its radius, the largest fluid radius) + skin, on periodic and closed axes.
+    #[test]
+    fn grain_rows_cut_to_their_own_radius_on_the_resort_grid_are_exact(edge in 8.0..11.0f64, every in 9usize..200,
+                                                                       skin in 0.0..0.3f64, closed_z in any::<bool>(),
+                                                                       seed in any::<u64>()) {
+        let domain = domain_of(Vec3::new(edge, 0.9 * edge, edge), closed_z);
+        let fluid_only = random_particles_of(&domain, (3.0 * domain.volume()) as usize, seed, |_| 0);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5eed);
+        let mut p = Particles::new(2).unwrap();
+        for (k, &x) in fluid_only.positions().iter().enumerate() {
+            let init = if k % every == 0 {
+                ParticleInit::new(Species(1), x).radius(0.3 + 1.3 * rng.random::<f64>())
+            } else {
+                ParticleInit::new(Species(0), x)
+            };
+            p.push(init).unwrap();
+        }
+        let (grains, fluid) = (SpeciesSet::of(&[Species(1)]), SpeciesSet::of(&[Species(0)]));
+        let rule = RadiusCutoff { slope: 1.249, offset: 0.369 };
+        // Reaches 2.4-2.7: three layers of cells 1 + skin wide, searched on the grid the fluid's
+        // channel (the finest) leaves.
+        let cutoff = rule.distance(1.6, 0.0);
+        let spec = ChannelSpec::between(grains, fluid, cutoff).with_radius_rule(Some(rule));
+        let mut verlet = VerletList::new(skin).unwrap();
+        let _fluid = verlet.add_channel(ChannelSpec::within(fluid, 1.0), &domain).unwrap();
+        let id = verlet.add_channel(spec, &domain).unwrap();
+        verlet.update(&mut p, &domain).unwrap();
+        let largest_fluid = (0..p.len()).filter(|&i| p.species()[i] == Species(0)).map(|i| p.radii()[i]).fold(0.0, f64::max);
+        let radius = cutoff + skin;
+        let within_bound = |a: usize, b: usize| {
+            let bound = (rule.distance(p.radii()[a], largest_fluid) + skin).max(0.0);
+            domain.minimum_image(p.positions()[a] - p.positions()[b]).length_squared() < (bound * bound).min(radius * radius)
+        };
+        let expected: Vec<(u32, u32)> = brute(&p, &domain, &ChannelSpec::between(grains, fluid, radius))
+            .into_iter()
+            .filter(|&(a, b)| {
+                let (grain, other) = if p.species()[a as usize] == Species(1) { (a, b) } else { (b, a) };
+                within_bound(grain as usize, other as usize)
+            })
+            .collect();
+        prop_assert!(!expected.is_empty());
+        prop_assert_eq!(verlet.pairs(id).canonical_pairs(), expected);
+    }
+}
+
 /// Checks that every pair of a direct row of `list` within `cutoff` (by the minimum image) is
 /// its own minimum image, bitwise; returns how many rows are direct.
 fn check_direct_rows(list: &PairList, p: &Particles, domain: &Domain, cutoff: f64) -> Result<usize, TestCaseError> {

@@ -28,6 +28,16 @@ struct Strip {
     after_self: bool,
 }
 
+/// Where a row particle lies in its cell and how far it searches: its stencil then leaves out
+/// the cells no point of which lies within `radius` of it (see [`CellList::unaliased_strips`]).
+#[derive(Debug, Clone, Copy)]
+struct RowTrim {
+    /// The particle's position within its cell along each axis, in cells (0 to 1).
+    fraction: Vec3,
+    /// The row's search radius.
+    radius: f64,
+}
+
 /// A strip resolved to the slots of its particles, `first..last`, seen through `shift`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Span {
@@ -91,6 +101,11 @@ struct Search<'a> {
     filter_partners: bool,
     /// [`CellList::others`] where `filter_partners`.
     others: &'a [u64],
+    /// Each row's stencil is cut to the cells within its own search radius of the row particle
+    /// ([`RowTrim`]): for searches through more than one cell layer with rows of a group of
+    /// their own (a few grains reaching far into a fluid), where a row scans many times more
+    /// candidates than its stencil has strips.
+    trim_rows: bool,
 }
 
 impl Search<'_> {
@@ -562,6 +577,7 @@ impl CellList {
             members_inside,
             filter_partners,
             others: if filter_partners { &self.others } else { &[] },
+            trim_rows: reach > 1 && !within,
         };
         // Rows are independent, so the list does not depend on how they are split. On several
         // threads, pieces of rows are built in parallel, each into its own region of the partner
@@ -801,14 +817,21 @@ impl CellList {
                     let ci = self.cell_coords(domain, xi);
                     (xi, self.cell_index(ci), ci)
                 };
-                if cell != cached_cell {
+                let row_radius_squared = search.row_radius_squared(i);
+                // A trimmed stencil is the row's own; others are the cell's.
+                let trim = (!ALIASED && search.trim_rows).then(|| RowTrim {
+                    fraction: (xi - domain.lo()) * self.inverse_cell
+                        - Vec3::new(ci[0] as f64, ci[1] as f64, ci[2] as f64),
+                    radius: row_radius_squared.sqrt(),
+                });
+                if cell != cached_cell || trim.is_some() {
                     // Interior spans lie in the primary image.
                     spans_direct = !ALIASED;
                     if ALIASED || reach != 1 || !self.interior_spans(cell, ci, half, spans) {
                         if ALIASED {
                             self.stencil_strips(domain, ci, reach, half, true, strips);
                         } else {
-                            self.unaliased_strips(domain, ci, reach, half, strips);
+                            self.unaliased_strips(domain, ci, reach, half, trim, strips);
                         }
                         spans.clear();
                         spans.extend(strips.iter().map(|strip| Span {
@@ -826,7 +849,6 @@ impl CellList {
                     cached_cell = cell;
                 }
                 let direct = spans_direct && (IN_ORDER || (members_inside && xi == positions[i]));
-                let row_radius_squared = search.row_radius_squared(i);
                 if len + candidates_per_row + VECTOR_SLACK > partners.len() {
                     if i % 64 != 0 {
                         direct_words[i / 64 - first_word] = word;
@@ -930,14 +952,50 @@ impl CellList {
     /// a comparison finds the wrap and each row is one strip, or two where it crosses a periodic
     /// x boundary. This is the common case, and it runs for nearly every row particle (cells hold
     /// about one particle).
-    fn unaliased_strips(&self, domain: &Domain, c: [usize; 3], reach: i32, half: bool, out: &mut Vec<Strip>) {
+    ///
+    /// With `trim`, the cells no point of which lies within the row's radius of its particle are
+    /// left out: rows of cells beyond it, and the ends of the others. The strips left hold the
+    /// same candidates in reach in the same order, so the row's partners are the same.
+    fn unaliased_strips(
+        &self,
+        domain: &Domain,
+        c: [usize; 3],
+        reach: i32,
+        half: bool,
+        trim: Option<RowTrim>,
+        out: &mut Vec<Strip>,
+    ) {
         out.clear();
         let len = domain.lengths();
         let m = self.dims[0] as i32;
         let cx = c[0] as i32;
         let offsets = (-reach, reach);
+        let width = |k: usize| len[k] / self.dims[k] as f64;
+        // The distance along axis k from the particle (at `fraction` of its cell) to the cell d
+        // cells away, made a little shorter (and the reach below a little longer) so that
+        // rounding never leaves out a cell that holds a candidate in reach.
+        let gap = |k: usize, d: i32, fraction: f64| {
+            let cells = if d > 0 { d as f64 - fraction } else { fraction - (d + 1) as f64 };
+            if d == 0 {
+                0.0
+            } else {
+                (cells * width(k) * (1.0 - 1e-9)).max(0.0)
+            }
+        };
+        let offset = |k: usize, v: usize, images: i32| v as i32 + images * self.dims[k] as i32 - c[k] as i32;
         self.for_each_row(domain, c, (offsets, offsets), half, |(y, sy), (z, sz), own_row| {
-            let (mut lo, mut hi) = (cx + if own_row { 0 } else { -reach }, cx + reach);
+            let (mut from, mut to) = (-reach, reach);
+            if let Some(RowTrim { fraction, radius }) = trim {
+                let (gy, gz) = (gap(1, offset(1, y, sy), fraction.y), gap(2, offset(2, z, sz), fraction.z));
+                let left = radius * radius - gy * gy - gz * gz;
+                if left < 0.0 {
+                    return;
+                }
+                let along = left.sqrt() / width(0) * (1.0 + 1e-9);
+                from = -reach.min((1.0 - fraction.x + along).floor().max(0.0) as i32);
+                to = reach.min((fraction.x + along).floor().max(0.0) as i32);
+            }
+            let (mut lo, mut hi) = (cx + if own_row { 0 } else { from }, cx + to);
             let shift = |sx: i32| Vec3::new(sx as f64 * len.x, sy as f64 * len.y, sz as f64 * len.z);
             let mut push = |x0: i32, x1: i32, sx: i32| {
                 out.push(Strip {
@@ -1124,7 +1182,7 @@ mod tests {
                     let c = grid.cell_of_index(cell);
                     assert_eq!(grid.cell_index(c), cell);
                     let mut strips = Vec::new();
-                    grid.unaliased_strips(&domain, c, 1, half, &mut strips);
+                    grid.unaliased_strips(&domain, c, 1, half, None, &mut strips);
                     let general: Vec<Span> = strips
                         .iter()
                         .map(|s| Span {
