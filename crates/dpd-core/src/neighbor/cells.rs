@@ -975,12 +975,12 @@ impl CellList {
         // cells away, made a little shorter (and the reach below a little longer) so that
         // rounding never leaves out a cell that holds a candidate in reach.
         let gap = |k: usize, d: i32, fraction: f64| {
-            let cells = if d > 0 { d as f64 - fraction } else { fraction - (d + 1) as f64 };
-            if d == 0 {
-                0.0
-            } else {
-                (cells * width(k) * (1.0 - 1e-9)).max(0.0)
-            }
+            let cells = match d {
+                0 => 0.0,
+                1.. => d as f64 - fraction,
+                _ => fraction - (d + 1) as f64,
+            };
+            (cells * width(k) * (1.0 - 1e-9)).max(0.0)
         };
         let offset = |k: usize, v: usize, images: i32| v as i32 + images * self.dims[k] as i32 - c[k] as i32;
         self.for_each_row(domain, c, (offsets, offsets), half, |(y, sy), (z, sz), own_row| {
