@@ -57,7 +57,7 @@ pub enum LaneWidth {
 
 /// The state one contact keeps between steps. Default = no contact. Serialisable (serde) for
 /// checkpoints.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct ContactHistory {
     /// The tangential spring ξ (length): the accumulated tangential displacement of the lower-id
     /// particle's contact point relative to the higher-id one's (or the wall's), kept in the
@@ -68,6 +68,25 @@ pub struct ContactHistory {
     pub previous_approach: Option<f64>,
     /// The normal force magnitude of the previous step.
     pub previous_normal_force: f64,
+}
+
+/// Field by field with `==` on each number, as a derived comparison would, but every field
+/// compared without a branch: the pair sweep compares each contact's new state with the default
+/// (no contact), and the derived one's chain of branches cost twice the instructions.
+impl PartialEq for ContactHistory {
+    #[inline]
+    fn eq(&self, other: &Self) -> bool {
+        let (a, b) = (self.displacement, other.displacement);
+        let approach = match (self.previous_approach, other.previous_approach) {
+            (Some(p), Some(q)) => p == q,
+            (p, q) => p.is_none() & q.is_none(),
+        };
+        (a.x == b.x)
+            & (a.y == b.y)
+            & (a.z == b.z)
+            & approach
+            & (self.previous_normal_force == other.previous_normal_force)
+    }
 }
 
 /// The force of one contact, split into its parts (force on i).

@@ -260,3 +260,37 @@ fn resting_contact_feels_exactly_the_spring_force() {
     let res = k.evaluate(&pair, &mut h);
     assert!((res.force.z - 1.0e5 * 0.01).abs() < 1e-9, "{}", res.force.z);
 }
+
+/// A number for the history comparison: ordinary values, both zeros and NaN.
+fn any_value() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), Just(-0.0), Just(f64::NAN), Just(1.5), -2.0f64..2.0]
+}
+
+fn any_history() -> impl Strategy<Value = ContactHistory> {
+    ((any_value(), any_value(), any_value()), proptest::option::of(any_value()), any_value()).prop_map(
+        |((x, y, z), previous_approach, previous_normal_force)| ContactHistory {
+            displacement: Vec3::new(x, y, z),
+            previous_approach,
+            previous_normal_force,
+        },
+    )
+}
+
+proptest! {
+    /// The histories' comparison (written without branches, for the sweep's test against "no
+    /// contact") is `==` field by field: −0 equals 0, NaN equals nothing, and None only None.
+    #[test]
+    fn histories_compare_field_by_field(a in any_history(), b in any_history(), same in any::<bool>()) {
+        let b = if same { a } else { b };
+        let expected = a.displacement == b.displacement
+            && a.previous_approach == b.previous_approach
+            && a.previous_normal_force == b.previous_normal_force;
+        prop_assert_eq!(a == b, expected);
+        prop_assert_eq!(a == ContactHistory::default(), expected_default(&a));
+    }
+}
+
+/// Whether `h` is "no contact" by the fields' own comparisons.
+fn expected_default(h: &ContactHistory) -> bool {
+    h.displacement == Vec3::ZERO && h.previous_approach.is_none() && h.previous_normal_force == 0.0
+}
