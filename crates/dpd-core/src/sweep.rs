@@ -18,6 +18,7 @@ use crate::particles::ParticleView;
 #[cfg(target_arch = "x86_64")]
 use crate::reach_filter;
 use crate::{Domain, Vec3};
+use std::cell::RefCell;
 
 /// A slice several threads write into at disjoint indices.
 #[derive(Clone, Copy)]
@@ -146,8 +147,9 @@ const FLAT_SLOTS: usize = 256;
 /// order of the rows and slots, and a row's reaction is added to its particle before any later
 /// row's pair is evaluated, so every accumulator receives its terms in the same order as when
 /// each pair is evaluated during a scan row by row.
-struct Pending<H> {
-    items: [Candidate; BATCH_CAPACITY],
+struct Pending<'s, H> {
+    /// The candidates (the first `len`), their pairs and results when evaluated.
+    staged: &'s mut Staged,
     len: usize,
     /// The last evaluated row's particle (or [`NO_ROW`]) with the reaction and torque on it from
     /// its pairs evaluated so far: added to the particle when a later row's pair comes, or at
@@ -156,25 +158,52 @@ struct Pending<H> {
     /// The position in the block's committed contacts of the first not yet passed (they come
     /// in slot order, as the candidates do).
     cursor: usize,
-    /// The candidates' pairs, histories and results when evaluated.
-    batch: PairBatch,
+    /// The candidates' histories.
     states: [H; BATCH_CAPACITY],
-    results: BatchResults,
 }
 
-impl<H: Copy + Default> Default for Pending<H> {
-    fn default() -> Self {
-        let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0, i: 0 };
+impl<'s, H: Copy + Default> Pending<'s, H> {
+    /// None pending, staged in `staged`.
+    fn new(staged: &'s mut Staged) -> Self {
         Self {
-            items: [none; BATCH_CAPACITY],
+            staged,
             len: 0,
             carried: (NO_ROW, Vec3::ZERO, Vec3::ZERO),
             cursor: 0,
-            batch: PairBatch::new(),
             states: [H::default(); BATCH_CAPACITY],
-            results: BatchResults::default(),
         }
     }
+}
+
+/// The arrays a block's pending candidates are staged in: their list, their pairs as a batch,
+/// and the batch's results. Whatever a block leaves in them is overwritten before the next
+/// block reads it.
+struct Staged {
+    items: [Candidate; BATCH_CAPACITY],
+    batch: PairBatch,
+    results: BatchResults,
+}
+
+/// What the scan of a kernel with history works in besides its registers: the staged
+/// candidates, and the offsets of the slots within reach of the window being filtered.
+struct Staging {
+    staged: Staged,
+    within: [u32; FLAT_SLOTS],
+}
+
+impl Default for Staging {
+    fn default() -> Self {
+        let none = Candidate { j: 0, slot: 0, r: Vec3::ZERO, r2: 0.0, i: 0 };
+        let staged =
+            Staged { items: [none; BATCH_CAPACITY], batch: PairBatch::new(), results: BatchResults::default() };
+        Self { staged, within: [0; FLAT_SLOTS] }
+    }
+}
+
+thread_local! {
+    /// Each thread's [`Staging`], made at its first block and kept (10 KB: set up afresh for
+    /// each block of rows, it was a tenth of a granular step's stores).
+    static STAGING: RefCell<Option<Box<Staging>>> = const { RefCell::new(None) };
 }
 
 /// Running sums of one block: the reaction and torque on the row's particle i, and the block's
@@ -314,6 +343,27 @@ impl<K: PairKernel> Sweep<'_, K> {
     /// # Safety
     /// As [`Sweep::block`].
     unsafe fn block_flat<const UNIFORM: bool, const RADIUS_RULE: bool>(&self, kernel: &K, block: usize) -> [f64; 2] {
+        // SAFETY (both calls): forwarded from the caller.
+        STAGING.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut kept) => unsafe {
+                self.block_flat_in::<UNIFORM, RADIUS_RULE>(kernel, block, kept.get_or_insert_with(Box::default))
+            },
+            // This thread is inside another block's scan already (a kernel that runs parallel
+            // work of its own can have its thread take another block meanwhile).
+            Err(_) => unsafe { self.block_flat_in::<UNIFORM, RADIUS_RULE>(kernel, block, &mut Staging::default()) },
+        })
+    }
+
+    /// [`Sweep::block_flat`] staging its candidates in `staging`.
+    ///
+    /// # Safety
+    /// As [`Sweep::block`].
+    unsafe fn block_flat_in<const UNIFORM: bool, const RADIUS_RULE: bool>(
+        &self,
+        kernel: &K,
+        block: usize,
+        staging: &mut Staging,
+    ) -> [f64; 2] {
         const BLOCK: usize = PairList::BLOCK;
         let view = self.particles.cut_to_len();
         let p = &view;
@@ -330,9 +380,9 @@ impl<K: PairKernel> Sweep<'_, K> {
         let ns = self.species_count;
         let slots = self.list.row(rows.start).start..self.list.row(rows.end - 1).end;
         let mut sums = Sums::default();
-        let mut pending = Pending::<K::History>::default();
+        let mut pending = Pending::<K::History>::new(&mut staging.staged);
+        let within = &mut staging.within;
         let mut kept_in_block = 0;
-        let mut within = [0u32; FLAT_SLOTS];
         #[cfg(target_arch = "x86_64")]
         let vector_filter = reach_filter::available();
         // The pending candidates (kept out of `pending` between batches, in a register).
@@ -359,7 +409,7 @@ impl<K: PairKernel> Sweep<'_, K> {
                         &domain,
                         uniform,
                         rule,
-                        &mut within,
+                        within,
                     )
                 }
             } else {
@@ -384,7 +434,7 @@ impl<K: PairKernel> Sweep<'_, K> {
                 // Every separation imaged: for a pair closer than half a period that is the
                 // separation itself, bit for bit.
                 let r = domain.minimum_image(positions[i] - positions[j]);
-                pending.items[len] = Candidate { j, slot, r, r2: r.length_squared(), i };
+                pending.staged.items[len] = Candidate { j, slot, r, r2: r.length_squared(), i };
                 len += 1;
                 // What the batch's evaluation reads and writes of j, asked for now: it arrives
                 // while the scan goes on.
@@ -452,12 +502,16 @@ impl<K: PairKernel> Sweep<'_, K> {
         pending: &mut Pending<K::History>,
         sums: &mut Sums,
     ) {
+        // Cut again here (out of line, the caller's cut is not seen): one bound check of an
+        // index then covers every slice.
+        let view = p.cut_to_len();
+        let p = &view;
         let len = pending.len;
-        let batch = &mut pending.batch;
+        let Staged { items, batch, results } = &mut *pending.staged;
         batch.clear();
         let mut row = NO_ROW;
-        let mut origin = RowOrigin::of(p, pending.items[0].i, !K::CENTRAL);
-        for (candidate, state) in pending.items[..len].iter().zip(&mut pending.states) {
+        let mut origin = RowOrigin::of(p, items[0].i, !K::CENTRAL);
+        for (candidate, state) in items[..len].iter().zip(&mut pending.states) {
             let Candidate { i, j, r, r2, slot } = *candidate;
             if i != row {
                 row = i;
@@ -475,10 +529,13 @@ impl<K: PairKernel> Sweep<'_, K> {
             };
         }
         let states = &mut pending.states[..len];
-        kernel.evaluate_batch(&pending.batch, states, &mut pending.results);
+        kernel.evaluate_batch(batch, states, results);
         let (mut row, mut force, mut torque) = pending.carried;
+        // The sums in a local: the caller's, reached through a reference, would be stored and
+        // loaded again around every write through the scatter's raw pointers.
+        let mut local = Sums { energy: sums.energy, virial: sums.virial, ..Sums::default() };
         for k in 0..len {
-            let Candidate { i, j, slot, .. } = pending.items[k];
+            let Candidate { i, j, slot, .. } = items[k];
             if i != row {
                 if row != NO_ROW {
                     // SAFETY: the row belongs to the caller's block.
@@ -486,17 +543,18 @@ impl<K: PairKernel> Sweep<'_, K> {
                 }
                 (row, force, torque) = (i, Vec3::ZERO, Vec3::ZERO);
             }
-            (sums.force, sums.torque) = (force, torque);
+            (local.force, local.torque) = (force, torque);
             // SAFETY: forwarded from the caller.
             unsafe {
-                self.scatter(j, &pending.results.get(k), sums);
+                self.scatter(j, &results.get(k), &mut local);
                 let state = pending.states[k];
                 if state != K::History::default() {
                     self.current.update(i / PairList::BLOCK, |contacts| contacts.push((slot as u32, state)));
                 }
             }
-            (force, torque) = (sums.force, sums.torque);
+            (force, torque) = (local.force, local.torque);
         }
+        (sums.energy, sums.virial) = (local.energy, local.virial);
         pending.carried = (row, force, torque);
         pending.len = 0;
     }
