@@ -137,7 +137,7 @@ struct Candidate {
 const NO_ROW: usize = usize::MAX;
 
 /// Slots the scan of a kernel with history filters at a time (the offsets of those within reach
-/// are noted in a scratch array on the stack).
+/// are noted in the thread's [`Staging`]).
 const FLAT_SLOTS: usize = 256;
 
 /// The interacting candidates not yet evaluated (kernels with history), over consecutive rows:
@@ -201,8 +201,9 @@ impl Default for Staging {
 }
 
 thread_local! {
-    /// Each thread's [`Staging`], made at its first block and kept (10 KB: set up afresh for
-    /// each block of rows, it was a tenth of a granular step's stores).
+    /// Each thread's [`Staging`] (11 KB), made at its first block of a kernel with history and
+    /// kept while the thread lives. Set up afresh for every block of rows, its zeroing took
+    /// 3.6 % of the instructions of a step of the granular chute.
     static STAGING: RefCell<Option<Box<Staging>>> = const { RefCell::new(None) };
 }
 
