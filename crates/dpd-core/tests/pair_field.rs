@@ -299,3 +299,60 @@ fn a_law_with_history_refuses_a_list_without_slot_rows() {
         }
     }
 }
+
+/// A law with history whose evaluation runs a whole other sweep of a law with history on its own
+/// thread (as a kernel doing pair work of its own would): the inner sweeps find the thread's
+/// staging of pending pairs in use by the outer one and work without it.
+struct Nesting {
+    inner: Box<dyn Fn() -> Vec<Vec3> + Send + Sync>,
+    inner_results: std::sync::Mutex<Vec<Vec<Vec3>>>,
+}
+
+impl dpd_core::PairKernel for Nesting {
+    type History = f64;
+    fn species_count(&self) -> u16 {
+        1
+    }
+    fn cutoff(&self, _: Species, _: Species) -> Option<f64> {
+        Some(1.0)
+    }
+    fn evaluate(&self, pair: &dpd_core::Pair, steps: &mut f64) -> dpd_core::PairResult {
+        if pair.dist >= 1.0 {
+            *steps = 0.0;
+            return dpd_core::PairResult::default();
+        }
+        *steps += 1.0;
+        let mut results = self.inner_results.lock().unwrap();
+        if results.len() < 3 {
+            results.push((self.inner)());
+        }
+        let force = (1.0 - pair.dist) * pair.r / pair.dist;
+        dpd_core::PairResult { force, virial: pair.r.dot(force), ..Default::default() }
+    }
+}
+
+#[test]
+fn a_sweep_with_history_nested_in_another_on_one_thread_gives_its_own_results() {
+    let domain = Domain::periodic_cube(6.0).unwrap();
+    let inner_particles = init::random_fluid(&domain, 3.0, 1.0, 31).unwrap();
+    // The inner sweep: the aging law over a fluid, from no history (a new field each time).
+    let inner_domain = domain.clone();
+    let inner = move || {
+        let mut p = inner_particles.clone();
+        let mut field = PairField::new(Aging { range: 1.5 }).unwrap();
+        evaluate(&mut field, &mut p, &inner_domain, VerletList::new(0.3).unwrap()).0
+    };
+    let alone = inner();
+    assert!(alone.iter().any(|f| f.length() > 0.0));
+    let outer_particles = init::random_fluid(&domain, 3.0, 1.0, 32).unwrap();
+    let mut nesting = PairField::new(Nesting { inner: Box::new(inner), inner_results: Default::default() }).unwrap();
+    let mut outer = outer_particles.clone();
+    let nested = evaluate(&mut nesting, &mut outer, &domain, VerletList::new(0.3).unwrap());
+    // The outer forces are those of the same law without the nesting.
+    let mut plain = PairField::new(Nesting { inner: Box::new(Vec::new), inner_results: Default::default() }).unwrap();
+    let mut outer = outer_particles.clone();
+    assert_eq!(nested, evaluate(&mut plain, &mut outer, &domain, VerletList::new(0.3).unwrap()));
+    let results = nesting.kernel().inner_results.lock().unwrap();
+    assert_eq!(results.len(), 3);
+    assert!(results.iter().all(|r| *r == alone), "a nested sweep gave other forces");
+}
