@@ -119,7 +119,19 @@ impl PairBatch {
     #[inline(always)]
     pub(crate) fn push_parts(&mut self, r: Vec3, dist: f64, v: Vec3, i: &Site, j: &Site) {
         let k = self.len;
-        assert!(k < BATCH_CAPACITY, "PairBatch::push_parts on a full batch");
+        self.put_parts(k, r, dist, v, i, j);
+        self.len = k + 1;
+    }
+
+    /// Sets entry `k` to the pair of [`PairBatch::push_parts`], leaving the length to
+    /// [`PairBatch::set_len`] (a loop that fills entries in turn then keeps its count in a
+    /// register).
+    ///
+    /// # Panics
+    /// If `k` is not below [`BATCH_CAPACITY`].
+    #[inline(always)]
+    pub(crate) fn put_parts(&mut self, k: usize, r: Vec3, dist: f64, v: Vec3, i: &Site, j: &Site) {
+        assert!(k < BATCH_CAPACITY, "PairBatch::put_parts past the capacity");
         (self.r[0][k], self.r[1][k], self.r[2][k]) = (r.x, r.y, r.z);
         self.dist[k] = dist;
         (self.v[0][k], self.v[1][k], self.v[2][k]) = (v.x, v.y, v.z);
@@ -133,7 +145,16 @@ impl PairBatch {
             let spin = &mut self.angular_velocity[side];
             (spin[0][k], spin[1][k], spin[2][k]) = (w.x, w.y, w.z);
         }
-        self.len = k + 1;
+    }
+
+    /// Sets the length to `len` (entries below it set by [`PairBatch::put_parts`]).
+    ///
+    /// # Panics
+    /// If `len` is above [`BATCH_CAPACITY`].
+    #[inline(always)]
+    pub(crate) fn set_len(&mut self, len: usize) {
+        assert!(len <= BATCH_CAPACITY, "PairBatch::set_len past the capacity");
+        self.len = len;
     }
 
     /// Pair `k` (below [`PairBatch::len`]).

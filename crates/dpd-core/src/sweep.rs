@@ -160,6 +160,10 @@ struct Pending<'s, H> {
     cursor: usize,
     /// The candidates' histories.
     states: [H; BATCH_CAPACITY],
+    /// The block's contacts of this step so far (the block's entry of the sweep's `current`,
+    /// taken for the block's scan: behind the sweep's raw pointer, its length and capacity
+    /// would be loaded and stored again at every push).
+    contacts: Vec<(u32, H)>,
 }
 
 impl<'s, H: Copy + Default> Pending<'s, H> {
@@ -171,6 +175,7 @@ impl<'s, H: Copy + Default> Pending<'s, H> {
             carried: (NO_ROW, Vec3::ZERO, Vec3::ZERO),
             cursor: 0,
             states: [H::default(); BATCH_CAPACITY],
+            contacts: Vec::new(),
         }
     }
 }
@@ -382,6 +387,8 @@ impl<K: PairKernel> Sweep<'_, K> {
         let slots = self.list.row(rows.start).start..self.list.row(rows.end - 1).end;
         let mut sums = Sums::default();
         let mut pending = Pending::<K::History>::new(&mut staging.staged);
+        // SAFETY: the block's own entry (the caller's contract).
+        unsafe { self.current.update(block, |contacts| std::mem::swap(contacts, &mut pending.contacts)) };
         let within = &mut staging.within;
         let mut kept_in_block = 0;
         #[cfg(target_arch = "x86_64")]
@@ -469,6 +476,8 @@ impl<K: PairKernel> Sweep<'_, K> {
             // SAFETY: the row belongs to this block.
             unsafe { self.add_reaction(last, force, torque) };
         }
+        // SAFETY: as above.
+        unsafe { self.current.update(block, |contacts| std::mem::swap(contacts, &mut pending.contacts)) };
         [sums.energy, sums.virial]
     }
 
@@ -509,26 +518,30 @@ impl<K: PairKernel> Sweep<'_, K> {
         let p = &view;
         let len = pending.len;
         let Staged { items, batch, results } = &mut *pending.staged;
-        batch.clear();
         let mut row = NO_ROW;
         let mut origin = RowOrigin::of(p, items[0].i, !K::CENTRAL);
-        for (candidate, state) in items[..len].iter().zip(&mut pending.states) {
+        // A local copy: the pushes below could alias the one in `pending` for all the compiler
+        // knows, which would then be stored and loaded again around each.
+        let mut cursor = pending.cursor;
+        for (k, (candidate, state)) in items[..len].iter().zip(&mut pending.states).enumerate() {
             let Candidate { i, j, r, r2, slot } = *candidate;
             if i != row {
                 row = i;
                 origin = RowOrigin::of(p, i, !K::CENTRAL);
             }
             let site = Site::with_spin(p, j, !K::CENTRAL);
-            batch.push_parts(r, r2.sqrt(), origin.velocity - p.velocities[j], &origin.site, &site);
+            batch.put_parts(k, r, r2.sqrt(), origin.velocity - p.velocities[j], &origin.site, &site);
             // The committed contacts come in slot order, as the candidates do.
-            while committed.get(pending.cursor).is_some_and(|&(s, _)| (s as usize) < slot) {
-                pending.cursor += 1;
+            while committed.get(cursor).is_some_and(|&(s, _)| (s as usize) < slot) {
+                cursor += 1;
             }
-            *state = match committed.get(pending.cursor) {
+            *state = match committed.get(cursor) {
                 Some(&(s, value)) if s as usize == slot => value,
                 _ => K::History::default(),
             };
         }
+        pending.cursor = cursor;
+        batch.set_len(len);
         let states = &mut pending.states[..len];
         kernel.evaluate_batch(batch, states, results);
         let (mut row, mut force, mut torque) = pending.carried;
@@ -550,7 +563,7 @@ impl<K: PairKernel> Sweep<'_, K> {
                 self.scatter(j, &results.get(k), &mut local);
                 let state = pending.states[k];
                 if state != K::History::default() {
-                    self.current.update(i / PairList::BLOCK, |contacts| contacts.push((slot as u32, state)));
+                    pending.contacts.push((slot as u32, state));
                 }
             }
             (force, torque) = (local.force, local.torque);
