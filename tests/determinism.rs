@@ -26,6 +26,26 @@ fn same_state_for_any_thread_count_and_run() {
     assert_ne!(one, final_hash(1, 6), "another seed gives the same state");
 }
 
+/// Grains with contact history (4,000 frictional spheres: eight blocks of rows, so two and three
+/// threads share the contact sweep, each with its own staging of pending contacts) reach the
+/// same state on 1, 2 and 3 threads.
+#[test]
+fn grains_reach_the_same_state_for_any_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut sim = grain_column(40, 0.5, false, true, 0.1);
+            sim.run(400).unwrap();
+            let touching = sim.particles().angular_velocities().iter().filter(|w| w.length() > 1e-9).count();
+            (sim.particles().state_hash(), touching)
+        })
+    };
+    let (one, touching) = run(1);
+    assert!(touching > 1_000, "only {touching} grains turned: too few contacts to test");
+    assert_eq!(one, run(2).0, "1 and 2 threads differ");
+    assert_eq!(one, run(3).0, "1 and 3 threads differ");
+}
+
 /// 600 frictional spheres (every one rotates) falling onto each other in a closed box, with
 /// specular reflections at its faces; with `lambda` ≠ 0.5 the modified velocity-Verlet scheme
 /// (forces kept for the prediction), with `inner` the contacts on 3 inner steps (r-RESPA).
@@ -36,6 +56,12 @@ fn falling_grains(lambda: f64, inner: bool) -> integrator::Simulation {
 /// [`falling_grains`], with the gravity (listed first) folded into the clearing of the forces
 /// or evaluated at every step, and neighbour lists of the given skin.
 fn falling_grains_folding(lambda: f64, inner: bool, fold: bool, skin: f64) -> integrator::Simulation {
+    grain_column(6, lambda, inner, fold, skin)
+}
+
+/// [`falling_grains_folding`] with `layers` layers of 100 spheres, in a box 10 high for 6 layers
+/// and taller by 1.1 a layer beyond.
+fn grain_column(layers: usize, lambda: f64, inner: bool, fold: bool, skin: f64) -> integrator::Simulation {
     use dpdem::core::{Boundary, Domain, Gravity, PairField, ParticleInit, Particles, Reflection, Species};
     use dpdem::core::{SpeciesSet, Vec3};
     use dpdem::dem::{ContactLaw, DemKernel};
@@ -47,13 +73,14 @@ fn falling_grains_folding(lambda: f64, inner: bool, fold: bool, skin: f64) -> in
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
     let mass = dpdem::dem::spring_dashpot::sphere_mass(0.5, 1.0).unwrap();
     let mut p = Particles::new(1).unwrap();
-    for k in 0..600 {
+    for k in 0..100 * layers {
         let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
         let x = Vec3::new(0.1 + 1.05 * i as f64, 0.1 + 1.05 * j as f64, 0.1 + 1.1 * l as f64);
         let v = Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
         p.push(ParticleInit::new(Species(0), x).radius(0.5).mass(mass).velocity(v)).unwrap();
     }
-    let domain = Domain::new(Vec3::ZERO, Vec3::new(12.0, 12.0, 10.0), [Boundary::Closed; 3]).unwrap();
+    let height = 10.0 + 1.1 * layers.saturating_sub(6) as f64;
+    let domain = Domain::new(Vec3::ZERO, Vec3::new(12.0, 12.0, height), [Boundary::Closed; 3]).unwrap();
     let builder = integrator::Simulation::builder(p, domain)
         .time_step(2.9 * dt)
         .seed(2)
