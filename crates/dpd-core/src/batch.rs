@@ -107,25 +107,14 @@ impl PairBatch {
                 allowed: "at most BATCH_CAPACITY (32)",
             });
         }
-        self.push_parts(pair.r, pair.dist, pair.v, &pair.i, &pair.j);
+        self.put_parts(self.len, pair.r, pair.dist, pair.v, &pair.i, &pair.j);
+        self.len += 1;
         Ok(())
     }
 
-    /// Appends the pair of separation `r`, distance `dist` and relative velocity `v` between
-    /// `i` and `j` (a [`Pair`] not made).
-    ///
-    /// # Panics
-    /// If the batch is full (the sweep fills at most [`BATCH_CAPACITY`]).
-    #[inline(always)]
-    pub(crate) fn push_parts(&mut self, r: Vec3, dist: f64, v: Vec3, i: &Site, j: &Site) {
-        let k = self.len;
-        self.put_parts(k, r, dist, v, i, j);
-        self.len = k + 1;
-    }
-
-    /// Sets entry `k` to the pair of [`PairBatch::push_parts`], leaving the length to
-    /// [`PairBatch::set_len`] (a loop that fills entries in turn then keeps its count in a
-    /// register).
+    /// Sets entry `k` to the pair of separation `r`, distance `dist` and relative velocity `v`
+    /// between `i` and `j` (a [`Pair`] not made), leaving the length to [`PairBatch::set_len`]
+    /// (a loop that fills entries in turn then keeps its count in a register).
     ///
     /// # Panics
     /// If `k` is not below [`BATCH_CAPACITY`].
