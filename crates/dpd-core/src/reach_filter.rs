@@ -3,10 +3,11 @@
 //!
 //! On x86-64 CPUs with AVX2 the window is filtered in groups of four with vector instructions
 //! (the positions gathered by index); elsewhere nothing is done here and the sweep's scalar loop
-//! takes the whole window. Both image each separation and square it with the same operations in
-//! the same order as [`crate::Domain::minimum_image`] and `length_squared`, without fused
-//! multiply-adds, and shrink the reach by a [`crate::RadiusCutoff`] as `cap_squared` does, so
-//! the kept slots are bitwise the scalar loop's (a test compares them).
+//! takes the whole window. Both image each separation (unless the window's rows are direct,
+//! [`crate::neighbor::PairList::is_direct`]) and square it with the same operations in the same
+//! order as [`crate::Domain::minimum_image`] and `length_squared`, without fused multiply-adds,
+//! and shrink the reach by a [`crate::RadiusCutoff`] as `cap_squared` does, so the kept slots
+//! are bitwise the scalar loop's (a test compares them).
 
 /// Whether this CPU runs [`within_reach_in_fours`].
 #[cfg_attr(not(target_arch = "x86_64"), allow(unused_imports))]
@@ -24,7 +25,8 @@ mod avx2 {
 
     /// Filters the whole groups of four of a window of listed pairs: slot k of the window pairs
     /// particle `rows[k]` with particle `partners[k]`. Writes the offsets k (in order) of the
-    /// slots whose minimum-image separation r = x_i − x_j has |r|² below `reach_squared`, or
+    /// slots whose separation r = x_i − x_j (its minimum image with `IMAGE`; without, the
+    /// caller knows x_i − x_j is its own image) has |r|² below `reach_squared`, or
     /// below (slope (R_i + R_j) + offset)² of `rule` where that is smaller (with `RADIUS_RULE`),
     /// to the front of `out`, and returns (slots consumed, offsets kept). The last `len % 4`
     /// slots are left to the caller's scalar loop; so is the whole window when the positions
@@ -40,7 +42,7 @@ mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2,popcnt")]
     #[allow(clippy::too_many_arguments)] // one filter, its inputs spelled out
-    pub(crate) unsafe fn within_reach_in_fours<const RADIUS_RULE: bool>(
+    pub(crate) unsafe fn within_reach_in_fours<const RADIUS_RULE: bool, const IMAGE: bool>(
         positions: &[Vec3],
         radii: &[f64],
         rows: &[u32],
@@ -65,25 +67,39 @@ mod avx2 {
         let (slope, offset) = (_mm256_set1_pd(rule.slope), _mm256_set1_pd(rule.offset));
         let first_three = _mm256_setr_epi64x(-1, -1, -1, 0);
         let mut kept = 0;
+        // Group g's separations d = x_i − x_j as (dx, dy, dz, 0), each from two masked loads (the
+        // fourth lane is never read).
+        // SAFETY (of each call): g < groups, so slots 4g..4g + 4 lie in the window; the gathered
+        // indices lie in `positions` (the caller's contract), and a masked load reads only its
+        // first three lanes, one particle's coordinates.
+        let separations = |g: usize| unsafe {
+            let separation = |k: usize| {
+                let (i, j) = (*rows.get_unchecked(4 * g + k) as usize, *partners.get_unchecked(4 * g + k) as usize);
+                let xi = _mm256_maskload_epi64(coordinates.add(3 * i).cast(), first_three);
+                let xj = _mm256_maskload_epi64(coordinates.add(3 * j).cast(), first_three);
+                _mm256_sub_pd(_mm256_castsi256_pd(xi), _mm256_castsi256_pd(xj))
+            };
+            (separation(0), separation(1), separation(2), separation(3))
+        };
+        // The loads run a group ahead of the arithmetic, so their latency overlaps the previous
+        // group's (the last group loads itself again).
+        if groups == 0 {
+            return (0, 0);
+        }
+        let mut next = separations(0);
         for g in 0..groups {
-            // SAFETY: slots 4g..4g + 4 lie in the window (g < count / 4); the gathered indices
-            // lie in `positions` (the caller's contract), and a masked load reads only its first
-            // three lanes, one particle's coordinates;
-            // `kept` is at most 4 g, so the four offsets written from it lie below 4 (g + 1) <=
-            // count <= out.len().
+            let (d0, d1, d2, d3) = next;
+            next = separations((g + 1).min(groups - 1));
+            // SAFETY: `kept` is at most 4 g, so the four offsets written from it lie below
+            // 4 (g + 1) <= count <= out.len().
             unsafe {
-                // Each pair's separation d = x_i − x_j as (dx, dy, dz, 0) from two masked loads
-                // (the fourth lane is never read), then the four transposed to dx, dy and dz.
-                let separation = |k: usize| {
-                    let (i, j) = (*rows.get_unchecked(4 * g + k) as usize, *partners.get_unchecked(4 * g + k) as usize);
-                    let xi = _mm256_maskload_epi64(coordinates.add(3 * i).cast(), first_three);
-                    let xj = _mm256_maskload_epi64(coordinates.add(3 * j).cast(), first_three);
-                    _mm256_sub_pd(_mm256_castsi256_pd(xi), _mm256_castsi256_pd(xj))
-                };
-                let (d0, d1, d2, d3) = (separation(0), separation(1), separation(2), separation(3));
+                // The four separations transposed to dx, dy and dz.
                 let (xz01, yw01) = (_mm256_unpacklo_pd(d0, d1), _mm256_unpackhi_pd(d0, d1));
                 let (xz23, yw23) = (_mm256_unpacklo_pd(d2, d3), _mm256_unpackhi_pd(d2, d3));
                 let image = |d: __m256d, p: f64, q: f64| {
+                    if !IMAGE {
+                        return d;
+                    }
                     let scaled = _mm256_add_pd(_mm256_mul_pd(d, _mm256_set1_pd(q)), round);
                     _mm256_sub_pd(d, _mm256_mul_pd(_mm256_sub_pd(scaled, round), _mm256_set1_pd(p)))
                 };
@@ -130,14 +146,16 @@ mod tests {
         rule: Option<RadiusCutoff>,
     }
 
-    /// The sweep's scalar loop: the offsets of the slots within reach.
-    fn scalar(setup: &Setup<'_>, slots: &[(u32, u32)]) -> Vec<u32> {
+    /// The sweep's scalar loop: the offsets of the slots within reach, their separations
+    /// imaged with `image` (else taken as they are, as for direct rows).
+    fn scalar(setup: &Setup<'_>, slots: &[(u32, u32)], image: bool) -> Vec<u32> {
         let Setup { positions, radii, domain, reach_squared, rule } = *setup;
         (0..)
             .zip(slots)
             .filter(|&(_, &(i, j))| {
                 let (i, j) = (i as usize, j as usize);
-                let r2 = domain.minimum_image(positions[i] - positions[j]).length_squared();
+                let d = positions[i] - positions[j];
+                let r2 = if image { domain.minimum_image(d) } else { d }.length_squared();
                 let c2 = rule.map_or(reach_squared, |rule| rule.cap_squared(reach_squared, radii[i], radii[j]));
                 r2 < c2
             })
@@ -146,17 +164,19 @@ mod tests {
     }
 
     /// The vector filter followed by the scalar loop on the slots it left, as the sweep runs
-    /// them (the scalar loop alone without AVX2).
-    fn filtered(setup: &Setup<'_>, slots: &[(u32, u32)]) -> Vec<u32> {
+    /// them (the scalar loop alone without AVX2), imaging with `image`.
+    fn filtered(setup: &Setup<'_>, slots: &[(u32, u32)], image: bool) -> Vec<u32> {
         let Setup { positions, radii, domain, reach_squared, rule } = *setup;
         let (rows, partners): (Vec<u32>, Vec<u32>) = slots.iter().copied().unzip();
         let mut out = vec![u32::MAX; slots.len()];
         let (mut consumed, mut kept) = (0, 0);
         #[cfg(target_arch = "x86_64")]
         if available() {
-            let filter = match rule {
-                Some(_) => within_reach_in_fours::<true>,
-                None => within_reach_in_fours::<false>,
+            let filter = match (rule, image) {
+                (Some(_), true) => within_reach_in_fours::<true, true>,
+                (None, true) => within_reach_in_fours::<false, true>,
+                (Some(_), false) => within_reach_in_fours::<true, false>,
+                (None, false) => within_reach_in_fours::<false, false>,
             };
             let rule = rule.unwrap_or(RadiusCutoff { slope: 0.0, offset: 0.0 });
             // SAFETY: the CPU has AVX2 (checked just above); every index is below the particle
@@ -166,7 +186,7 @@ mod tests {
         }
         assert_eq!(consumed, slots.len() / 4 * 4 * usize::from(available()));
         out.truncate(kept);
-        let rest = scalar(setup, &slots[consumed..]);
+        let rest = scalar(setup, &slots[consumed..], image);
         out.extend(rest.iter().map(|&k| k + consumed as u32));
         out
     }
@@ -174,8 +194,8 @@ mod tests {
     proptest! {
         /// The same slots as the scalar loop, in the same order, in a box periodic on x and y
         /// and closed on z, with separations spread across the box (so across the periodic
-        /// faces), with and without a radius rule, and with one pair exactly at the reach, which
-        /// neither keeps.
+        /// faces), with and without a radius rule, imaged or taken as they are (direct rows),
+        /// and with one pair exactly at the reach, which neither keeps.
         #[test]
         fn keeps_what_the_scalar_loop_keeps(
             coords in proptest::collection::vec((0.0f64..6.0, 0.0f64..5.0, 0.0f64..7.0, 0.2f64..0.8), 2..40),
@@ -198,7 +218,9 @@ mod tests {
             slots.insert(slots.len() / 2, (0, 1));
             let rule = rule.map(|(slope, offset)| RadiusCutoff { slope, offset });
             let setup = Setup { positions: &positions, radii: &radii, domain: &domain, reach_squared, rule };
-            prop_assert_eq!(filtered(&setup, &slots), scalar(&setup, &slots));
+            for image in [true, false] {
+                prop_assert_eq!(filtered(&setup, &slots, image), scalar(&setup, &slots, image), "image {}", image);
+            }
         }
     }
 
@@ -213,10 +235,12 @@ mod tests {
         let with_nan = positions.clone();
         positions[3] = Vec3::splat(1.2);
         let setup = |positions, rule| Setup { positions, radii: &radii, domain: &domain, reach_squared: 4.0, rule };
-        assert_eq!(filtered(&setup(&with_nan, None), &slots), vec![0, 3, 5]);
-        assert_eq!(filtered(&setup(&positions, None), &slots), vec![0, 1, 2, 3, 5, 6]);
+        assert_eq!(filtered(&setup(&with_nan, None), &slots, true), vec![0, 3, 5]);
+        assert_eq!(filtered(&setup(&positions, None), &slots, true), vec![0, 1, 2, 3, 5, 6]);
+        // Taken as they are (as for direct rows), (2, 0) lies 8.9 apart on each axis.
+        assert_eq!(filtered(&setup(&positions, None), &slots, false), vec![0, 1, 2, 5, 6]);
         // A rule of 0.1 (R_i + R_j) = 0.1 keeps only particle 3 with itself.
         let tight = Some(RadiusCutoff { slope: 0.1, offset: 0.0 });
-        assert_eq!(filtered(&setup(&positions, tight), &slots), vec![6]);
+        assert_eq!(filtered(&setup(&positions, tight), &slots, true), vec![6]);
     }
 }

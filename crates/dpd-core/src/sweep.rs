@@ -398,28 +398,41 @@ impl<K: PairKernel> Sweep<'_, K> {
         let mut start = slots.start;
         // Every list with slots notes their rows for a kernel with history (`PairField` checks).
         let slot_rows = self.list.slot_rows().unwrap_or(&[]);
+        // The first slot past the run of rows (direct or not, PairList::is_direct) that holds
+        // the window's first slot, and whether they are direct.
+        let (mut run_end, mut direct) = (slots.start, false);
         while start < slots.end {
-            let end = (start + FLAT_SLOTS).min(slots.end);
+            if start >= run_end {
+                let row = slot_rows[start] as usize;
+                direct = self.list.is_direct(row);
+                // Offsets hold one entry more than rows: the run's first row past them starts there.
+                run_end = self.list.offsets()[self.list.direct_run_end(row)] as usize;
+            }
+            // A window lies within one run: a direct one's separations need no minimum image
+            // (the same bits, see PairList::is_direct).
+            let end = (start + FLAT_SLOTS).min(slots.end).min(run_end);
+            let separation = |i: usize, j: usize| {
+                let d = positions[i] - positions[j];
+                if direct {
+                    d
+                } else {
+                    domain.minimum_image(d)
+                }
+            };
             // The window's slots within reach (their offsets from `start`), found four at a time
             // where the CPU can, the rest one by one, without a branch.
             let rows_of_window = &slot_rows[start..end];
             let window = &partners[start..end];
             #[cfg(target_arch = "x86_64")]
             let (filtered, mut kept) = if UNIFORM && vector_filter {
+                let filter = if direct {
+                    reach_filter::within_reach_in_fours::<RADIUS_RULE, false>
+                } else {
+                    reach_filter::within_reach_in_fours::<RADIUS_RULE, true>
+                };
                 // SAFETY: the CPU has AVX2 (`vector_filter`); the list was built for these
                 // particles (the sweep's contract), so every row and partner indexes them.
-                unsafe {
-                    reach_filter::within_reach_in_fours::<RADIUS_RULE>(
-                        positions,
-                        radii,
-                        rows_of_window,
-                        window,
-                        &domain,
-                        uniform,
-                        rule,
-                        within,
-                    )
-                }
+                unsafe { filter(positions, radii, rows_of_window, window, &domain, uniform, rule, within) }
             } else {
                 (0, 0)
             };
@@ -427,7 +440,7 @@ impl<K: PairKernel> Sweep<'_, K> {
             let (filtered, mut kept) = (0, 0);
             for (offset, (&j, &row)) in window.iter().zip(rows_of_window).enumerate().skip(filtered) {
                 let (i, j) = (row as usize, j as usize);
-                let r2 = domain.minimum_image(positions[i] - positions[j]).length_squared();
+                let r2 = separation(i, j).length_squared();
                 let mut c2 =
                     if UNIFORM { uniform } else { self.cutoff_squared[species[i].index() * ns + species[j].index()] };
                 if RADIUS_RULE {
@@ -438,11 +451,18 @@ impl<K: PairKernel> Sweep<'_, K> {
             }
             for &offset in &within[..kept] {
                 let offset = offset as usize;
-                let (slot, i, j) = (start + offset, rows_of_window[offset] as usize, partners[start + offset] as usize);
-                // Every separation imaged: for a pair closer than half a period that is the
-                // separation itself, bit for bit.
-                let r = domain.minimum_image(positions[i] - positions[j]);
-                pending.staged.items[len] = Candidate { j, slot, r, r2: r.length_squared(), i };
+                debug_assert!(offset < window.len());
+                // SAFETY: the filter and the loop above note offsets into the window only.
+                let (i, j) =
+                    unsafe { (*rows_of_window.get_unchecked(offset) as usize, *window.get_unchecked(offset) as usize) };
+                let slot = start + offset;
+                // Every separation of a run that is not direct imaged: for a pair closer than half
+                // a period that is the separation itself, bit for bit.
+                let r = separation(i, j);
+                debug_assert!(len < BATCH_CAPACITY);
+                // SAFETY: the batch is evaluated and `len` reset whenever it reaches the capacity.
+                *unsafe { pending.staged.items.get_unchecked_mut(len) } =
+                    Candidate { j, slot, r, r2: r.length_squared(), i };
                 len += 1;
                 // What the batch's evaluation reads and writes of j, asked for now: it arrives
                 // while the scan goes on.

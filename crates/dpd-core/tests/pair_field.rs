@@ -247,31 +247,63 @@ fn aging_run(particles: &Particles, domain: &Domain, mut neighbor: impl Neighbor
 
 type AgingSteps = Vec<(Vec<Vec3>, Vec<Vec3>, Vec<dpd_core::HistoryEntry<f64>>, usize)>;
 
-#[test]
-fn a_law_with_history_and_torques_gets_the_same_contacts_and_forces_through_any_list() {
-    // Rows far longer than the sweep's batch of pending pairs (32), so a row's pairs are
-    // evaluated in several batches and batches span rows.
-    let domain = Domain::periodic_cube(7.0).unwrap();
-    let fluid = init::random_fluid(&domain, 3.0, 1.0, 23).unwrap();
+/// Rotating particles at `density` in `domain` (seeded), for the aging law.
+fn spinning_fluid(domain: &Domain, density: f64, seed: u64) -> Particles {
+    let fluid = init::random_fluid(domain, density, 1.0, seed).unwrap();
     let mut p = Particles::new(1).unwrap();
     for (k, &x) in fluid.positions().iter().enumerate() {
         let spin = Vec3::new((k as f64).sin(), (k as f64).cos(), 0.3);
         p.push(ParticleInit::new(Species(0), x).inertia(1.0).angular_velocity(spin)).unwrap();
     }
-    let verlet = aging_run(&p, &domain, VerletList::new(0.5).unwrap(), 5);
-    let brute = aging_run(&p, &domain, BruteForce::new(), 5);
-    assert!(verlet[0].3 > 3 * 32, "longest Verlet row {}", verlet[0].3);
-    for (step, (v, b)) in verlet.iter().zip(&brute).enumerate() {
+    p
+}
+
+/// Runs of the aging law through two lists agree: the same contacts read at every step (more
+/// than `least` after the first step: most pairs in range; some in contact since the start),
+/// and the same forces and torques.
+fn assert_same_runs(verlet: &AgingSteps, brute: &AgingSteps, least: usize) {
+    for (step, (v, b)) in verlet.iter().zip(brute).enumerate() {
         assert!(v.2 == b.2, "step {step}: the contacts read differ ({} against {})", v.2.len(), b.2.len());
-        // None before the first step; then most pairs in range, some in contact since the start.
         if step > 0 {
-            assert!(v.2.len() > 20 * p.len() && v.2.iter().any(|e| e.state == step as f64), "step {step}");
+            assert!(v.2.len() > least && v.2.iter().any(|e| e.state == step as f64), "step {step}: {}", v.2.len());
         }
         let scale = b.0.iter().map(|f| f.length()).fold(0.0, f64::max);
         for (a, c) in v.0.iter().zip(&b.0).chain(v.1.iter().zip(&b.1)) {
             assert!((*a - *c).length() <= 1e-11 * scale, "step {step}: {a} vs {c}");
         }
     }
+}
+
+#[test]
+fn a_law_with_history_and_torques_gets_the_same_contacts_and_forces_through_any_list() {
+    // Rows far longer than the sweep's batch of pending pairs (32), so a row's pairs are
+    // evaluated in several batches and batches span rows.
+    let domain = Domain::periodic_cube(7.0).unwrap();
+    let p = spinning_fluid(&domain, 3.0, 23);
+    let verlet = aging_run(&p, &domain, VerletList::new(0.5).unwrap(), 5);
+    let brute = aging_run(&p, &domain, BruteForce::new(), 5);
+    assert!(verlet[0].3 > 3 * 32, "longest Verlet row {}", verlet[0].3);
+    assert_same_runs(&verlet, &brute, 20 * p.len());
+}
+
+/// In a box of several cells a side, the cell list's rows alternate between runs that are
+/// direct (their separations taken without the minimum image) and runs that are not, several
+/// to a block of the schedule: the sweep's windows split at each change and still read the
+/// same contacts and give the same forces as the brute-force list, whose rows all image.
+#[test]
+fn a_law_with_history_gets_the_same_contacts_through_direct_and_imaged_rows() {
+    let domain = Domain::periodic_cube(16.0).unwrap();
+    let p = spinning_fluid(&domain, 1.0, 29);
+    let mut list = VerletList::new(0.5).unwrap();
+    let channel = list.add_channel(PairField::new(Aging { range: 2.0 }).unwrap().channels()[0], &domain).unwrap();
+    list.update(&mut p.clone(), &domain).unwrap();
+    let pairs = list.pairs(channel);
+    let changes = (1..p.len()).filter(|&i| pairs.is_direct(i) != pairs.is_direct(i - 1)).count();
+    assert!(changes > 2 * p.len().div_ceil(512), "{changes} changes of the direct flag over {} rows", p.len());
+    let verlet = aging_run(&p, &domain, VerletList::new(0.5).unwrap(), 5);
+    let brute = aging_run(&p, &domain, BruteForce::new(), 5);
+    // About 17 pairs a particle in range at density 1.
+    assert_same_runs(&verlet, &brute, 10 * p.len());
 }
 
 /// A law with history scans its list slot by slot and needs the row of each slot, which every

@@ -124,6 +124,32 @@ impl PairList {
         self.direct.get(i / 64).is_some_and(|word| word >> (i % 64) & 1 == 1)
     }
 
+    /// The first row after row `i` (below [`PairList::particle_count`]) that is direct where
+    /// row i is not, or not where it is ([`PairList::is_direct`]); the particle count if none.
+    pub(crate) fn direct_run_end(&self, i: usize) -> usize {
+        let n = self.particle_count();
+        let flag = self.is_direct(i);
+        // The rows whose flag differs from row i's, 64 to a word.
+        let differing = |w: usize| {
+            let word = self.direct.get(w).copied().unwrap_or(0);
+            if flag {
+                !word
+            } else {
+                word
+            }
+        };
+        let mut w = i / 64;
+        let mut bits = differing(w) & (u64::MAX << (i % 64));
+        while bits == 0 {
+            w += 1;
+            if w * 64 >= n {
+                return n;
+            }
+            bits = differing(w);
+        }
+        (w * 64 + bits.trailing_zeros() as usize).min(n)
+    }
+
     /// Particles per block of the parallel schedule.
     pub const BLOCK: usize = 512;
 
@@ -387,6 +413,30 @@ mod tests {
         // A new build forgets them until noted again.
         list.begin(n as usize);
         assert_eq!(list.slot_rows(), None);
+    }
+
+    proptest! {
+        /// The end of a run of rows with the same direct flag is the first later row whose flag
+        /// differs, or the row count, for runs within a word of flags, across words and up to
+        /// the last (partly used) word.
+        #[test]
+        fn a_direct_run_ends_where_the_flag_first_changes(
+            words in proptest::collection::vec(prop_oneof![Just(0u64), Just(u64::MAX), any::<u64>()], 1..5),
+            cut in 0usize..64,
+        ) {
+            let n = (64 * words.len() - cut).max(1);
+            let mut list = PairList::default();
+            list.fill_rows(n, |_, ends, direct| {
+                ends.fill(0);
+                direct.copy_from_slice(&words[..n.div_ceil(64)]);
+                0
+            });
+            list.finish();
+            for i in 0..n {
+                let expected = (i + 1..n).find(|&k| list.is_direct(k) != list.is_direct(i)).unwrap_or(n);
+                prop_assert_eq!(list.direct_run_end(i), expected, "row {}", i);
+            }
+        }
     }
 
     #[test]
