@@ -538,17 +538,14 @@ impl<K: PairKernel> Sweep<'_, K> {
         let p = &view;
         let len = pending.len;
         let Staged { items, batch, results } = &mut *pending.staged;
-        let mut row = NO_ROW;
-        let mut origin = RowOrigin::of(p, items[0].i, !K::CENTRAL);
         // A local copy: the pushes below could alias the one in `pending` for all the compiler
         // knows, which would then be stored and loaded again around each.
         let mut cursor = pending.cursor;
         for (k, (candidate, state)) in items[..len].iter().zip(&mut pending.states).enumerate() {
             let Candidate { i, j, r, r2, slot } = *candidate;
-            if i != row {
-                row = i;
-                origin = RowOrigin::of(p, i, !K::CENTRAL);
-            }
+            // Read for every pair, not once a row: a grain has about one contact a row, so a
+            // test for a new row would mispredict often, where i's data lies in the first cache.
+            let origin = RowOrigin::of(p, i, !K::CENTRAL);
             let site = Site::with_spin(p, j, !K::CENTRAL);
             batch.put_parts(k, r, r2.sqrt(), origin.velocity - p.velocities[j], &origin.site, &site);
             // The committed contacts come in slot order, as the candidates do.
