@@ -81,15 +81,15 @@ mod avx2 {
             };
             (separation(0), separation(1), separation(2), separation(3))
         };
-        // The loads run a group ahead of the arithmetic, so their latency overlaps the previous
-        // group's (the last group loads itself again).
+        // The loads run two groups ahead of the arithmetic, so their latency overlaps the
+        // groups' before (the last groups load the last one again).
         if groups == 0 {
             return (0, 0);
         }
-        let mut next = separations(0);
+        let (mut next, mut after) = (separations(0), separations(1.min(groups - 1)));
         for g in 0..groups {
             let (d0, d1, d2, d3) = next;
-            next = separations((g + 1).min(groups - 1));
+            (next, after) = (after, separations((g + 2).min(groups - 1)));
             // SAFETY: `kept` is at most 4 g, so the four offsets written from it lie below
             // 4 (g + 1) <= count <= out.len().
             unsafe {
