@@ -342,9 +342,11 @@ impl<K: PairKernel> Sweep<'_, K> {
     /// its rows. Contact lists have short rows (a grain has three or four listed neighbours) and
     /// few contacts among them, so a loop per row would mispredict at the end of nearly every
     /// row and at most contact tests. The row of each slot comes from the list
-    /// ([`PairList::slot_rows`]); a filter notes which of [`FLAT_SLOTS`] slots at a time hold a
-    /// pair within reach, without a branch (four slots at a time with AVX2 where every pair has
-    /// the same cutoff), and only those pairs are imaged again and queued for the pending batch.
+    /// ([`PairList::slot_rows`]); a filter notes which slots of a window (at most
+    /// [`FLAT_SLOTS`], within one run of direct rows or of rows that are not) hold a pair within
+    /// reach, without a branch (four slots at a time with AVX2 where every pair has the same
+    /// cutoff), and only those pairs are imaged again (outside direct runs) and queued for the
+    /// pending batch.
     ///
     /// # Safety
     /// As [`Sweep::block`].
