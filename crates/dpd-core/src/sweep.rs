@@ -405,10 +405,10 @@ impl<K: PairKernel> Sweep<'_, K> {
         let (mut run_end, mut direct) = (slots.start, false);
         while start < slots.end {
             if start >= run_end {
-                let row = slot_rows[start] as usize;
-                direct = self.list.is_direct(row);
+                let next_run;
+                (direct, next_run) = self.list.direct_run(slot_rows[start] as usize);
                 // Offsets hold one entry more than rows: the run's first row past them starts there.
-                run_end = self.list.offsets()[self.list.direct_run_end(row)] as usize;
+                run_end = self.list.offsets()[next_run] as usize;
             }
             // A window lies within one run: a direct one's separations need no minimum image
             // (the same bits, see PairList::is_direct).

@@ -124,9 +124,10 @@ impl PairList {
         self.direct.get(i / 64).is_some_and(|word| word >> (i % 64) & 1 == 1)
     }
 
-    /// The first row after row `i` (below [`PairList::particle_count`]) that is direct where
-    /// row i is not, or not where it is ([`PairList::is_direct`]); the particle count if none.
-    pub(crate) fn direct_run_end(&self, i: usize) -> usize {
+    /// The run of rows that holds row `i` (below [`PairList::particle_count`]): whether they are
+    /// direct ([`PairList::is_direct`]), and the first row after i whose flag differs (the
+    /// particle count if none).
+    pub(crate) fn direct_run(&self, i: usize) -> (bool, usize) {
         let n = self.particle_count();
         let flag = self.is_direct(i);
         // The rows whose flag differs from row i's, 64 to a word.
@@ -143,11 +144,11 @@ impl PairList {
         while bits == 0 {
             w += 1;
             if w * 64 >= n {
-                return n;
+                return (flag, n);
             }
             bits = differing(w);
         }
-        (w * 64 + bits.trailing_zeros() as usize).min(n)
+        (flag, (w * 64 + bits.trailing_zeros() as usize).min(n))
     }
 
     /// Particles per block of the parallel schedule.
@@ -434,7 +435,7 @@ mod tests {
             list.finish();
             for i in 0..n {
                 let expected = (i + 1..n).find(|&k| list.is_direct(k) != list.is_direct(i)).unwrap_or(n);
-                prop_assert_eq!(list.direct_run_end(i), expected, "row {}", i);
+                prop_assert_eq!(list.direct_run(i), (list.is_direct(i), expected), "row {}", i);
             }
         }
     }
