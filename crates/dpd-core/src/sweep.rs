@@ -543,6 +543,7 @@ impl<K: PairKernel> Sweep<'_, K> {
         // A local copy: the pushes below could alias the one in `pending` for all the compiler
         // knows, which would then be stored and loaded again around each.
         let mut cursor = pending.cursor;
+        let none = K::History::default();
         for (k, (candidate, state)) in items[..len].iter().zip(&mut pending.states).enumerate() {
             let Candidate { i, j, r, r2, slot } = *candidate;
             // Read for every pair, not once a row: a grain has about one contact a row, so a
@@ -554,10 +555,13 @@ impl<K: PairKernel> Sweep<'_, K> {
             while committed.get(cursor).is_some_and(|&(s, _)| (s as usize) < slot) {
                 cursor += 1;
             }
-            *state = match committed.get(cursor) {
-                Some(&(s, value)) if s as usize == slot => value,
-                _ => K::History::default(),
+            // The state copied from where it lies, its address selected: a value selected by a
+            // match was staged on the stack in pieces that its copy then read across.
+            let source = match committed.get(cursor) {
+                Some((s, value)) if *s as usize == slot => value,
+                _ => &none,
             };
+            *state = *source;
         }
         pending.cursor = cursor;
         batch.set_len(len);
