@@ -550,7 +550,8 @@ impl<K: PairKernel> Sweep<'_, K> {
             // test for a new row would mispredict often, where i's data lies in the first cache.
             let origin = RowOrigin::of(p, i, !K::CENTRAL);
             let site = Site::with_spin(p, j, !K::CENTRAL);
-            batch.put_parts(k, r, r2.sqrt(), origin.velocity - p.velocities[j], &origin.site, &site);
+            // |r|² for now, its square root taken below for the whole batch at once.
+            batch.put_parts(k, r, r2, origin.velocity - p.velocities[j], &origin.site, &site);
             // The committed contacts come in slot order, as the candidates do.
             while committed.get(cursor).is_some_and(|&(s, _)| (s as usize) < slot) {
                 cursor += 1;
@@ -565,6 +566,8 @@ impl<K: PairKernel> Sweep<'_, K> {
         }
         pending.cursor = cursor;
         batch.set_len(len);
+        // In lanes (the loop vectorises), the same bits as one by one.
+        batch.dist[..len].iter_mut().for_each(|d| *d = d.sqrt());
         let states = &mut pending.states[..len];
         kernel.evaluate_batch(batch, states, results);
         let (mut row, mut force, mut torque) = pending.carried;
