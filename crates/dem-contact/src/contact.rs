@@ -132,7 +132,13 @@ pub(crate) fn resolve<R: Real>(input: &ContactInput<R>, rule: &StepRule) -> Cont
     let m_eff = R::select(j_immobile, input.mass_i, R::select(k.immobile_i, input.mass_j, pooled));
     let k_n = k.normal_stiffness;
     let by_mass = R::select(k.by_rate, k.damping * m_eff, k.damping);
-    let c_n = R::select(k.by_restitution, k.damping * (m_eff * k_n).sqrt(), by_mass);
+    // The square root only where a lane's damping is set by restitution: it is the costliest
+    // operation of the law, and a group's lanes usually share one species pair's law.
+    let c_n = if R::any(k.by_restitution) {
+        R::select(k.by_restitution, k.damping * (m_eff * k_n).sqrt(), by_mass)
+    } else {
+        by_mass
+    };
     let c_t = R::select(k.explicit_tangential_damping, k.tangential_damping, half * c_n);
     let depth = overlap.max(zero);
     // Both levers end at one point (l_i + l_j = |r|, also before the spheres touch within the

@@ -30,6 +30,8 @@ pub(crate) trait Real:
     fn eq(self, other: Self) -> Self::Mask;
     /// `yes` where `mask`, else `no`.
     fn select(mask: Self::Mask, yes: Self, no: Self) -> Self;
+    /// Whether any lane of `mask` is true.
+    fn any(mask: Self::Mask) -> bool;
 
     /// self > other.
     #[inline(always)]
@@ -102,6 +104,11 @@ impl Real for f64 {
         } else {
             no
         }
+    }
+
+    #[inline(always)]
+    fn any(mask: bool) -> bool {
+        mask
     }
 }
 
@@ -287,6 +294,11 @@ mod avx {
             // SAFETY: AVX is there (see the type).
             Self(unsafe { _mm256_blendv_pd(no.0, yes.0, mask.0) })
         }
+
+        #[inline(always)]
+        fn any(mask: Self) -> bool {
+            <Self as Lanes>::bits(mask) != 0
+        }
     }
 }
 
@@ -404,6 +416,11 @@ mod avx512 {
         fn select(mask: Mask8, yes: Self, no: Self) -> Self {
             // SAFETY: AVX-512F is there (see the type).
             Self(unsafe { _mm512_mask_blend_pd(mask.0, no.0, yes.0) })
+        }
+
+        #[inline(always)]
+        fn any(mask: Mask8) -> bool {
+            mask.0 != 0
         }
     }
 
