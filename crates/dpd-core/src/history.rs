@@ -59,6 +59,7 @@ impl<H: Copy + Default> StepBuffers<H> {
     }
 }
 
+#[inline]
 fn key(a: u32, b: u32) -> u64 {
     ((a.min(b) as u64) << 32) | a.max(b) as u64
 }
@@ -85,8 +86,23 @@ pub(crate) struct PairHistory<H> {
     /// Contacts from a restart, to be placed at the next evaluation.
     restored: Option<Vec<(u64, H)>>,
     scratch: Vec<(u64, H)>,
-    /// Reused by the realignment: where each lower id's contacts start in the sorted contacts.
-    first_of_id: Vec<u32>,
+    /// Reused by the realignment: each id's storage index ([`ABSENT`] for an id no particle
+    /// has), and the places of the contacts in the rebuilt list's rows, grouped by row (where
+    /// each row's end).
+    index_of_id: Vec<u32>,
+    row_ends: Vec<u32>,
+    places: Vec<Place>,
+}
+
+/// No particle has this id (see [`PairHistory::realign`]).
+const ABSENT: u32 = u32::MAX;
+
+/// Where a contact may sit in a row of a rebuilt list: with partner `partner` (a storage
+/// index); `contact` is its position among the contacts being realigned.
+#[derive(Debug, Clone, Copy, Default)]
+struct Place {
+    partner: u32,
+    contact: u32,
 }
 
 impl<H: Copy + Default + PartialEq + Send + Sync> PairHistory<H> {
@@ -112,6 +128,11 @@ impl<H: Copy + Default + PartialEq + Send + Sync> PairHistory<H> {
     /// Aligns the committed states with the slots of the rebuilt `list`, the blocks in
     /// parallel (each writes its own contacts and its own range of keys; the result does not
     /// depend on the thread count).
+    ///
+    /// Each contact is placed in the rows of both its particles' new storage indices, grouped by
+    /// row (a counting sort): each block then walks its rows and their places together, in
+    /// storage order, where a lookup by id would jump through memory at every slot (the
+    /// particles are re-sorted by cell, their ids are not).
     fn realign(&mut self, list: &PairList, ids: &[u32]) {
         use rayon::prelude::*;
         let mut active = std::mem::take(&mut self.scratch);
@@ -120,51 +141,72 @@ impl<H: Copy + Default + PartialEq + Send + Sync> PairHistory<H> {
             Some(restored) => active.extend(restored),
             None => active.extend(self.committed_entries()),
         }
-        // The keys are distinct (one entry a pair), so any sort gives this one order.
-        active.par_sort_unstable_by_key(|&(k, _)| k);
-        // Sorted by key, the contacts are grouped by their lower id: a pair's state is looked for
-        // among the few contacts of its lower id (ids are below the particle count), not by a
-        // binary search over all of them.
-        let bound = ids.len();
-        let mut first_of_id = std::mem::take(&mut self.first_of_id);
-        first_of_id.clear();
-        first_of_id.resize(bound + 1, 0);
-        for &(k, _) in &active {
-            if let Some(count) = first_of_id.get_mut((k >> 32) as usize + 1) {
-                *count += 1;
+        let n = list.particle_count();
+        let mut index_of = std::mem::take(&mut self.index_of_id);
+        index_of.clear();
+        index_of.resize(ids.len(), ABSENT);
+        for (k, &id) in ids.iter().enumerate() {
+            if let Some(index) = index_of.get_mut(id as usize) {
+                *index = k as u32;
             }
         }
-        for id in 0..bound {
-            first_of_id[id + 1] += first_of_id[id];
-        }
-        let find = |k: u64| match first_of_id.get((k >> 32) as usize..(k >> 32) as usize + 2) {
-            Some(&[start, end]) => (start as usize..end as usize).find(|&pos| active[pos].0 == k).ok_or(()),
-            _ => active.binary_search_by_key(&k, |&(a, _)| a).map_err(|_| ()),
+        // The rows of each contact, (a, b): both storage indices, or none for a contact of a
+        // particle no longer present (or of a row the list does not have).
+        let rows_of = |k: u64| {
+            let index = |id: u64| index_of.get(id as usize).copied().filter(|&k| (k as usize) < n);
+            index(k >> 32).zip(index(k & u64::from(u32::MAX)))
         };
-        let n = list.particle_count();
+        // Row r's places end up at places[ends[r - 1]..ends[r]] (from 0 for r = 0).
+        let mut ends = std::mem::take(&mut self.row_ends);
+        ends.clear();
+        ends.resize(n + 1, 0);
+        for &(k, _) in &active {
+            if let Some((a, b)) = rows_of(k) {
+                ends[a as usize + 1] += 1;
+                ends[b as usize + 1] += 1;
+            }
+        }
+        for r in 0..n {
+            ends[r + 1] += ends[r];
+        }
+        let mut places = std::mem::take(&mut self.places);
+        places.clear();
+        places.resize(ends[n] as usize, Place::default());
+        for (c, &(k, _)) in active.iter().enumerate() {
+            if let Some((a, b)) = rows_of(k) {
+                for (row, partner) in [(a, b), (b, a)] {
+                    places[ends[row as usize] as usize] = Place { partner, contact: c as u32 };
+                    ends[row as usize] += 1;
+                }
+            }
+        }
         let blocks = n.div_ceil(PairList::BLOCK);
         // Every slot's key is written below (each slot belongs to one row of one block), so only
         // the entries the list grew by are filled first, not all of them.
         self.keys.resize(list.partners().len(), 0);
         let keys = DisjointWrites::new(&mut self.keys);
+        let partners = list.partners();
         self.committed.resize_with(blocks, Vec::new);
         self.committed.par_iter_mut().enumerate().for_each(|(b, contacts)| {
             contacts.clear();
             for i in b * PairList::BLOCK..((b + 1) * PairList::BLOCK).min(n) {
+                let row_places = &places[if i == 0 { 0 } else { ends[i - 1] as usize }..ends[i] as usize];
                 for slot in list.row(i) {
-                    let k = key(ids[i], ids[list.partners()[slot] as usize]);
-                    if let Ok(pos) = find(k) {
-                        contacts.push((slot as u32, active[pos].1));
+                    let j = partners[slot];
+                    if let Some(place) = row_places.iter().find(|p| p.partner == j) {
+                        contacts.push((slot as u32, active[place.contact as usize].1));
                     }
                     // SAFETY: a slot is below the partner count, the keys' length, and belongs
                     // to one row, so to one block: no two blocks write one key.
-                    unsafe { keys.update(slot, |key| *key = k) };
+                    unsafe { keys.update(slot, |key_of_slot| *key_of_slot = key(ids[i], ids[j as usize])) };
                 }
             }
         });
         self.stamp = list.stamp();
         self.scratch = active;
-        self.first_of_id = first_of_id;
+        self.index_of_id = index_of;
+        self.row_ends = ends;
+        self.places = places;
     }
 
     /// The (key, value) of every committed contact.
