@@ -51,7 +51,9 @@ pub use domain::{Boundary, Domain, Reflection};
 pub use error::{CoreError, Result};
 pub use force::{Accumulators, Channels, ForceField, ForceSum, StepContext, TimeStepLimit};
 pub use history::HistoryEntry;
-pub use neighbor::{BruteForce, ChannelId, ChannelSpec, Groups, Neighbor, PairList, SpeciesSet, VerletList};
+pub use neighbor::{
+    BruteForce, ChannelId, ChannelSpec, Groups, LargestDisplacements, Neighbor, PairList, SpeciesSet, VerletList,
+};
 pub use pair::{evaluate_one_by_one, evaluate_oriented, Pair, PairField, PairKernel, PairResult, RadiusCutoff, Site};
-pub use particles::{ForceSplit, ParticleInit, ParticleView, Particles, RotationArrays, Species};
+pub use particles::{ForceSplit, MotionReport, ParticleInit, ParticleView, Particles, RotationArrays, Species};
 pub use wall::{Plane, PlaneWalls};

@@ -6,7 +6,7 @@
 use std::sync::OnceLock;
 
 use crate::error::{require_non_negative, require_positive, CoreError, Result};
-use crate::Vec3;
+use crate::{LargestDisplacements, Vec3};
 
 /// A species (particle type) index, `0..species_count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
@@ -164,7 +164,7 @@ impl ParticleView<'_> {
 
 /// The element-wise loops of [`Particles::update_motion`] over one piece, built for AVX2 too.
 mod motion {
-    use crate::Vec3;
+    use crate::{LargestDisplacements, Vec3};
 
     /// Runs `work` built for AVX2 where `vector` (the CPU has it), else as it is. The loops
     /// inlined into it do the same operations on each element either way (Rust does not fuse
@@ -192,22 +192,25 @@ mod motion {
     pub(super) struct Piece<'a> {
         pub(super) translation: (&'a mut [Vec3], &'a mut [Vec3], &'a mut [Vec3], &'a [f64]),
         pub(super) base: &'a [Vec3],
+        /// The positions to measure the displacements from (empty: none).
+        pub(super) reference: &'a [Vec3],
         pub(super) rotation: Option<Rotation<'a>>,
         pub(super) clear_torques: bool,
     }
 
     /// A piece, built for AVX2 where `vector`: `translate(x, v, f, k)` over its translational
     /// arrays, each force then reset as `RESET` says (to its base for [`BASE`]), and
-    /// `rotate(ω, T, k)` over its rotational arrays, if any; whether every call returned true.
-    /// The reset is a constant of each form, so each stays small enough to be inlined into the
-    /// AVX2 build and vectorised.
+    /// `rotate(ω, T, k)` over its rotational arrays, if any; whether every call returned true,
+    /// and the two largest squared displacements of the new positions from the piece's
+    /// reference (both 0 without one). The reset is a constant of each form, so each stays
+    /// small enough to be inlined into the AVX2 build and vectorised.
     #[inline(always)]
     pub(super) fn piece<const RESET: u8>(
         vector: bool,
         piece: Piece<'_>,
         translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
         rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool,
-    ) -> bool {
+    ) -> (bool, LargestDisplacements) {
         vectorized(vector, move || piece_loops::<RESET>(piece, translate, rotate))
     }
 
@@ -219,17 +222,30 @@ mod motion {
         piece: Piece<'_>,
         translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool,
         rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool,
-    ) -> bool {
-        let Piece { translation: (x, v, f, inverse_m), base, rotation, clear_torques } = piece;
-        let moving = x.iter_mut().zip(v.iter_mut());
-        let mut fine = update_resetting::<_, RESET>(moving, f, inverse_m, base, |(x, v), f, k| translate(x, v, f, k));
+    ) -> (bool, LargestDisplacements) {
+        let Piece { translation: (x, v, f, inverse_m), base, reference, rotation, clear_torques } = piece;
+        let mut largest = LargestDisplacements::default();
+        let mut fine = if reference.is_empty() {
+            let moving = x.iter_mut().zip(v.iter_mut());
+            update_resetting::<_, RESET>(moving, f, inverse_m, base, |(x, v), f, k| translate(x, v, f, k))
+        } else {
+            // Measured as each position is left, in the same pass: the neighbour update then
+            // need not read the positions again.
+            let reference = &reference[..x.len()];
+            let moving = x.iter_mut().zip(v.iter_mut()).zip(reference);
+            update_resetting::<_, RESET>(moving, f, inverse_m, base, |((x, v), x0), f, k| {
+                let fine = translate(x, v, f, k);
+                largest = largest.with((*x - *x0).length_squared());
+                fine
+            })
+        };
         if let Some((w, (t, inverse_i))) = rotation {
             fine &= match clear_torques {
                 true => update_resetting::<_, ZERO>(w.iter_mut(), t, inverse_i, &[], rotate),
                 false => update_resetting::<_, KEEP>(w.iter_mut(), t, inverse_i, &[], rotate),
             };
         }
-        fine
+        (fine, largest)
     }
 
     /// A piece's rotational arrays: angular velocities, torques, inverse moments of inertia.
@@ -249,7 +265,7 @@ mod motion {
         push: &mut [Vec3],
         k: &[f64],
         base: &[Vec3],
-        each: impl Fn(S, Vec3, f64) -> bool,
+        mut each: impl FnMut(S, Vec3, f64) -> bool,
     ) -> bool {
         let mut fine = true;
         let base = if RESET == BASE { &base[..push.len()] } else { base };
@@ -263,6 +279,16 @@ mod motion {
         }
         fine
     }
+}
+
+/// What a pass of [`Particles::update_motion`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionReport {
+    /// Whether every call of the pass returned true.
+    pub fine: bool,
+    /// The two largest squared displacements of the positions the pass left from the reference
+    /// it was given (None without one).
+    pub largest: Option<LargestDisplacements>,
 }
 
 /// The rotational state an integrator advances ([`Particles::rotation_arrays`]): per particle
@@ -640,6 +666,11 @@ impl Particles {
     /// or, where `base` holds one force per particle, set to its entry (the constant forces an
     /// integrator folds: [`crate::ForceSum::fold_first`]; the torques are still zeroed).
     ///
+    /// Where `reference` holds one position per particle (a neighbour structure's
+    /// [`crate::Neighbor::displacement_reference`]), the pass also measures the two largest
+    /// squared displacements of the positions it leaves from it, for
+    /// [`crate::Neighbor::update_measured`]; otherwise (empty, say) it measures nothing.
+    ///
     /// # Panics
     /// If `base` is neither empty nor one force per particle.
     pub fn update_motion(
@@ -647,15 +678,17 @@ impl Particles {
         clear: bool,
         base: &[Vec3],
         rotate_all: bool,
+        reference: &[Vec3],
         translate: impl Fn(&mut Vec3, &mut Vec3, Vec3, f64) -> bool + Sync + Copy,
         rotate: impl Fn(&mut Vec3, Vec3, f64) -> bool + Sync + Copy,
-    ) -> bool {
+    ) -> MotionReport {
         use rayon::iter::Either;
         use rayon::prelude::*;
         const C: usize = GATHER_CHUNK;
         let rotate_all = rotate_all && self.rotating;
         assert!(base.is_empty() || base.len() == self.len(), "update_motion needs one base force per particle");
         let to_base = clear && !base.is_empty();
+        let measure = !reference.is_empty() && reference.len() == self.len();
         let translation = (self.positions.par_chunks_mut(C).zip(self.velocities.par_chunks_mut(C)))
             .zip(self.forces.par_chunks_mut(C).zip(self.inverse_masses.par_chunks(C)))
             .map(|((x, v), (f, inverse_m))| (x, v, f, inverse_m))
@@ -673,18 +706,21 @@ impl Particles {
             // Local copies of the closures, so the loops keep what they captured in registers:
             // through a reference it is reloaded after every store to the arrays.
             let (translate, rotate) = (*translate, *rotate);
-            let base = if to_base { &base[k * C..][..translation.2.len()] } else { &[] };
-            let piece = motion::Piece { translation, base, rotation, clear_torques: clear };
+            let len = translation.2.len();
+            let base = if to_base { &base[k * C..][..len] } else { &[] };
+            let reference = if measure { &reference[k * C..][..len] } else { &[] };
+            let piece = motion::Piece { translation, base, reference, rotation, clear_torques: clear };
             match (clear, to_base) {
                 (_, true) => motion::piece::<{ motion::BASE }>(vector, piece, translate, rotate),
                 (true, false) => motion::piece::<{ motion::ZERO }>(vector, piece, translate, rotate),
                 (false, _) => motion::piece::<{ motion::KEEP }>(vector, piece, translate, rotate),
             }
         });
-        let fine = fine.reduce(|| true, |a, b| a & b);
+        let none = LargestDisplacements::default();
+        let (fine, largest) = fine.reduce(|| (true, none), |(a, top), (b, other)| (a & b, top.merged(other)));
         self.forces_cleared = (self.forces_cleared || clear) && !to_base;
         self.torques_cleared |= clear && rotate_all;
-        fine
+        MotionReport { fine, largest: measure.then_some(largest) }
     }
 
     /// Mutable positions, velocities, forces and inverse masses at once (for integrators).
@@ -1050,20 +1086,23 @@ mod tests {
         // The update sees each particle's own force; then every force is zero, also after a
         // re-sort. An update that keeps the forces leaves them as they were.
         let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
-        assert!(p.update_motion(false, &[], true, |_, _, _, _| true, spin));
+        assert!(p.update_motion(false, &[], true, &[], |_, _, _, _| true, spin).fine);
         assert_eq!(p.forces()[1], by_id(1));
         // The pass reports whether every call returned true: here all but particle 1's.
-        let fine = p.update_motion(
-            true,
-            &[],
-            true,
-            |x, v, f, inverse_mass| {
-                *v = f * inverse_mass;
-                *x += Vec3::ONE;
-                f != by_id(1)
-            },
-            spin,
-        );
+        let fine = p
+            .update_motion(
+                true,
+                &[],
+                true,
+                &[],
+                |x, v, f, inverse_mass| {
+                    *v = f * inverse_mass;
+                    *x += Vec3::ONE;
+                    f != by_id(1)
+                },
+                spin,
+            )
+            .fine;
         assert!(!fine, "one call returned false");
         assert_eq!(p.velocities()[2], by_id(2) / 3.0);
         assert_eq!(p.positions()[1], Vec3::splat(2.0));
@@ -1198,7 +1237,7 @@ mod tests {
         let inverse_i = p.inverse_inertias()[0];
         for rotate_all in [false, true] {
             write_torques(&mut p);
-            let fine = p.update_motion(true, &[], rotate_all, |_, _, _, _| true, spin);
+            let fine = p.update_motion(true, &[], rotate_all, &[], |_, _, _, _| true, spin).fine;
             assert_eq!(fine, !rotate_all, "the rotation ran (and saw id 8,500) only with rotate_all");
             // Without the rotation the torques stay, and a re-sort moves them with their ids.
             p.permute(&(0..9_000).rev().collect::<Vec<u32>>());
@@ -1228,29 +1267,36 @@ mod tests {
             fine
         };
         let base: Vec<Vec3> = (0..n).map(|_| random()).collect();
-        let run = |vector: bool, to_base: bool| {
+        // The displacements are measured from the starting positions, or not at all.
+        let run = |vector: bool, to_base: bool, measure: bool| {
             let (mut x, mut v, mut f) = (x0.clone(), v0.clone(), f0.clone());
             let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
             let translation = (&mut x[..], &mut v[..], &mut f[..], &k[..]);
             let piece = motion::Piece {
                 translation,
                 base: if to_base { &base } else { &[] },
+                reference: if measure { &x0 } else { &[] },
                 rotation: None,
                 clear_torques: true,
             };
-            let fine = match to_base {
+            let (fine, largest) = match to_base {
                 true => motion::piece::<{ motion::BASE }>(vector, piece, kick, spin),
                 false => motion::piece::<{ motion::ZERO }>(vector, piece, kick, spin),
             };
-            (fine, x, v, f)
+            (fine, x, v, f, largest)
         };
         let bits = |a: &[Vec3]| a.iter().flat_map(|v| v.to_array().map(f64::to_bits)).collect::<Vec<_>>();
-        for to_base in [false, true] {
-            let (plain, vector) = (run(false, to_base), run(crate::lanes::avx2_available(), to_base));
+        for (to_base, measure) in [(false, false), (true, false), (false, true), (true, true)] {
+            let (plain, vector) = (run(false, to_base, measure), run(crate::lanes::avx2_available(), to_base, measure));
             assert!(plain.0 && vector.0);
             assert_eq!((bits(&plain.1), bits(&plain.2)), (bits(&vector.1), bits(&vector.2)));
             let reset = if to_base { bits(&base) } else { bits(&vec![Vec3::ZERO; n]) };
             assert_eq!((bits(&plain.3), bits(&vector.3)), (reset.clone(), reset));
+            // The two largest of |x − x0|² over the positions left, or nothing measured.
+            let mut d2: Vec<f64> = plain.1.iter().zip(&x0).map(|(x, x0)| (*x - *x0).length_squared()).collect();
+            d2.sort_by(|a, b| b.total_cmp(a));
+            let expected = if measure { [d2[0], d2[1]] } else { [0.0; 2] };
+            assert_eq!((plain.4 .0, vector.4 .0), (expected, expected));
         }
     }
 
@@ -1264,7 +1310,7 @@ mod tests {
         }
         let base = [Vec3::X, Vec3::Y, Vec3::Z];
         let spin = |_: &mut Vec3, _: Vec3, _: f64| true;
-        assert!(p.update_motion(true, &base, true, |_, _, _, _| true, spin));
+        assert!(p.update_motion(true, &base, true, &[], |_, _, _, _| true, spin).fine);
         assert_eq!(p.forces(), &base);
         p.permute(&[2, 0, 1]);
         assert_eq!(p.forces(), &[Vec3::Z, Vec3::X, Vec3::Y]);

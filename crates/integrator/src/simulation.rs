@@ -1,8 +1,8 @@
 //! The simulation driver: particles, box, force fields, neighbour structure and time stepping.
 
 use dpd_core::{
-    Accumulators, ChannelId, Channels, CoreError, Domain, ForceField, ForceSplit, ForceSum, Neighbor, Particles,
-    Reflection, RotationArrays, StepContext, TimeStepLimit, Vec3, VerletList,
+    Accumulators, ChannelId, Channels, CoreError, Domain, ForceField, ForceSplit, ForceSum, LargestDisplacements,
+    Neighbor, Particles, Reflection, RotationArrays, StepContext, TimeStepLimit, Vec3, VerletList,
 };
 
 use rayon::prelude::*;
@@ -222,6 +222,7 @@ impl SimulationBuilder {
             refold: false,
             fold: self.fold && !respa,
             neighbors_stale: false,
+            measured: None,
             particles,
             domain: self.domain,
             neighbor,
@@ -329,6 +330,9 @@ pub struct Simulation {
     fold: bool,
     /// Whether the particles were handed out to change since the last neighbour update.
     neighbors_stale: bool,
+    /// The two largest squared displacements from the neighbour structure's reference, as the
+    /// last drift left the particles, for the neighbour update right after it (taken by it).
+    measured: Option<LargestDisplacements>,
     forces_current: bool,
     /// Whether the opening half kick and drift of the next step are done (by the last pass of
     /// the step before, within [`Simulation::run`]).
@@ -566,7 +570,16 @@ impl Simulation {
             finite
         };
         let dense = self.rotation_is_dense();
-        let mut finite = self.particles.update_motion(START && clear, &self.constant_force, dense, translate, spin);
+        // A drift measures how far the particles moved for the neighbour update that follows,
+        // unless the reflections move some of them again.
+        let reference = match (START, self.reflection) {
+            (true, None) => self.neighbor.displacement_reference().unwrap_or(&[]),
+            _ => &[],
+        };
+        let motion =
+            self.particles.update_motion(START && clear, &self.constant_force, dense, reference, translate, spin);
+        let mut finite = motion.fine;
+        self.measured = motion.largest;
         if START && clear {
             self.forces_at_base = !self.constant_force.is_empty();
         }
@@ -627,7 +640,10 @@ impl Simulation {
     /// The neighbour update after a drift, passing a re-sort on to the force fields.
     fn update_neighbors(&mut self) -> Result<(), SimError> {
         let neighbor_started = std::time::Instant::now();
-        let report = self.neighbor.update(&mut self.particles, &self.domain)?;
+        let report = match self.measured.take() {
+            Some(largest) => self.neighbor.update_measured(&mut self.particles, &self.domain, largest)?,
+            None => self.neighbor.update(&mut self.particles, &self.domain)?,
+        };
         self.neighbor_time += neighbor_started.elapsed();
         if report.reordered {
             if let Some(perm) = self.neighbor.last_permutation() {
@@ -793,6 +809,7 @@ impl Simulation {
         self.refold = true;
         self.forces_at_base = false;
         self.neighbors_stale = true;
+        self.measured = None;
         &mut self.particles
     }
 

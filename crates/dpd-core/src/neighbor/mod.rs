@@ -24,6 +24,7 @@ use crate::domain::Domain;
 use crate::error::{require_positive, CoreError, Result};
 use crate::pair::RadiusCutoff;
 use crate::particles::{Particles, Species};
+use crate::Vec3;
 
 /// A set of species, as a bit mask (species indices below 64).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -205,9 +206,96 @@ pub trait Neighbor: Send {
     fn heap_bytes(&self) -> usize {
         0
     }
+
+    /// The positions (in storage order) from which the next [`Neighbor::update`] would measure
+    /// how far the particles moved, if it measures that (a skin's reference positions). A
+    /// caller that moves the particles can measure the displacements as it moves them and call
+    /// [`Neighbor::update_measured`] instead, sparing the update its own pass over the
+    /// positions. None (the default) if the structure does not measure displacements.
+    fn displacement_reference(&self) -> Option<&[Vec3]> {
+        None
+    }
+
+    /// [`Neighbor::update`] for positions whose two largest squared displacements from
+    /// [`Neighbor::displacement_reference`] are `largest` (measured after the particles last
+    /// moved, against the reference as it is now). The default ignores them and updates.
+    fn update_measured(
+        &mut self,
+        particles: &mut Particles,
+        domain: &Domain,
+        largest: LargestDisplacements,
+    ) -> Result<UpdateReport> {
+        let _ = largest;
+        self.update(particles, domain)
+    }
+}
+
+/// The two largest squared displacements |x − x₀|² over a set of particles (a NaN is passed
+/// over; both 0 for none), as [`Neighbor::update_measured`] takes them: `[largest, second]`.
+///
+/// ```
+/// use dpd_core::neighbor::LargestDisplacements;
+/// let some = [0.5, 2.0, f64::NAN, 1.0].into_iter().fold(LargestDisplacements::default(), LargestDisplacements::with);
+/// let more = LargestDisplacements::default().with(1.5);
+/// assert_eq!(some.merged(more).0, [2.0, 1.5]);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LargestDisplacements(pub [f64; 2]);
+
+impl LargestDisplacements {
+    /// These with one more squared displacement `d2` (selects, no branch: a drift folds in one
+    /// for every particle it moves).
+    #[inline(always)]
+    pub fn with(self, d2: f64) -> Self {
+        let [first, second] = self.0;
+        // The one of `first` and `d2` that is not the new largest (d2 itself if NaN, which the
+        // second then passes over).
+        let other = if d2 > first { first } else { d2 };
+        Self([larger(first, d2), larger(second, other)])
+    }
+
+    /// The two largest of these and `other`'s.
+    pub fn merged(self, other: Self) -> Self {
+        self.with(other.0[0]).with(other.0[1])
+    }
+}
+
+/// The larger of `a` and `b`, passing over a NaN `b` (maxima that start at 0 never hold one).
+#[inline(always)]
+pub(crate) fn larger(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
+    }
 }
 
 /// Bytes a vector holds on the heap (its capacity, not its length).
 pub(crate) fn vec_bytes<T>(v: &Vec<T>) -> usize {
     v.capacity() * std::mem::size_of::<T>()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LargestDisplacements;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Folding squared displacements one by one (and merging two folds) keeps the largest and
+        /// the second largest of them (a value that occurs twice counts twice), passing over NaNs,
+        /// with 0 for missing ones: the pair the list's own check finds.
+        #[test]
+        fn the_fold_keeps_the_two_largest(
+            values in proptest::collection::vec(prop_oneof![Just(f64::NAN), Just(0.25), 0.0..4.0f64], 0..40),
+            split in 0usize..40,
+        ) {
+            let split = split.min(values.len());
+            let fold = |v: &[f64]| v.iter().fold(LargestDisplacements::default(), |top, &d2| top.with(d2));
+            let mut sorted: Vec<f64> = values.iter().copied().filter(|d2| !d2.is_nan()).collect();
+            sorted.sort_by(|a, b| b.total_cmp(a));
+            let expected = [sorted.first().copied().unwrap_or(0.0), sorted.get(1).copied().unwrap_or(0.0)];
+            prop_assert_eq!(fold(&values).0, expected);
+            prop_assert_eq!(fold(&values[..split]).merged(fold(&values[split..])).0, expected);
+        }
+    }
 }

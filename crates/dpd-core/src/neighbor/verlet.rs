@@ -1,6 +1,6 @@
 //! Verlet lists with a skin over linked cells, rebuilt automatically.
 
-use super::{CellList, ChannelId, ChannelSpec, Neighbor, PairList, UpdateReport};
+use super::{larger, CellList, ChannelId, ChannelSpec, LargestDisplacements, Neighbor, PairList, UpdateReport};
 use crate::domain::Domain;
 use crate::error::{require_non_negative, Result};
 use crate::particles::Particles;
@@ -59,15 +59,34 @@ impl VerletList {
         self.skin
     }
 
+    /// Whether the positions need a rebuild: the list is not valid for them, or two particles
+    /// may have moved by more than the skin together.
     fn needs_rebuild(&mut self, positions: &[Vec3]) -> bool {
-        if !self.valid || positions.len() != self.reference.len() {
+        if !self.valid_for(positions) {
             return true;
         }
-        // A pair listed as farther than cutoff + skin can come within the cutoff only if the two
-        // particles moved by more than the skin together: compare the two largest displacements.
-        // Each piece's largest is found in lanes (no chain of dependent maxima); the second
-        // largest overall is the largest of the other pieces' or the second of the piece holding
-        // the largest, which one more pass over that piece finds. Neither depends on the split.
+        let largest = self.largest_displacements(positions);
+        self.exceeds_skin(largest)
+    }
+
+    /// Whether the list was built for these particles (and is still valid).
+    fn valid_for(&self, positions: &[Vec3]) -> bool {
+        self.valid && positions.len() == self.reference.len()
+    }
+
+    /// A pair listed as farther than cutoff + skin can come within the cutoff only if the two
+    /// particles moved by more than the skin together: the two largest displacements are
+    /// compared with it.
+    fn exceeds_skin(&self, largest: LargestDisplacements) -> bool {
+        let [first, second] = largest.0;
+        first.sqrt() + second.sqrt() > self.skin
+    }
+
+    /// The two largest squared displacements of `positions` from the reference. Each piece's
+    /// largest is found in lanes (no chain of dependent maxima); the second largest overall is
+    /// the largest of the other pieces' or the second of the piece holding the largest, which
+    /// one more pass over that piece finds. Neither depends on the split.
+    fn largest_displacements(&mut self, positions: &[Vec3]) -> LargestDisplacements {
         let mut largest = std::mem::take(&mut self.piece_largest);
         positions
             .par_chunks(CHECK_PIECE)
@@ -80,10 +99,20 @@ impl VerletList {
         let start = piece * CHECK_PIECE;
         let end = (start + CHECK_PIECE).min(positions.len());
         let within = (positions[start..end].iter().zip(&self.reference[start..end]))
-            .fold([0.0f64; 2], |top, (x, x0)| largest_two(top, (*x - *x0).length_squared()));
+            .fold(LargestDisplacements::default(), |top, (x, x0)| top.with((*x - *x0).length_squared()));
         self.piece_largest = largest;
-        debug_assert_eq!(within[0].to_bits(), first.to_bits());
-        first.sqrt() + larger(others, within[1]).sqrt() > self.skin
+        debug_assert_eq!(within.0[0].to_bits(), first.to_bits());
+        LargestDisplacements([first, larger(others, within.0[1])])
+    }
+
+    /// Rebuilds if `due`, and says what it did.
+    fn rebuild_if(&mut self, due: bool, particles: &mut Particles, domain: &Domain) -> Result<UpdateReport> {
+        self.reordered = false;
+        if !due {
+            return Ok(UpdateReport::default());
+        }
+        self.rebuild(particles, domain)?;
+        Ok(UpdateReport { rebuilt: true, reordered: self.reordered })
     }
 
     fn rebuild(&mut self, particles: &mut Particles, domain: &Domain) -> Result<()> {
@@ -129,25 +158,6 @@ impl VerletList {
 /// reads what it just wrote).
 const CHECK_PIECE: usize = 4096;
 
-/// The larger of `a` and `b`, passing over a NaN `b` (the check's maxima start at 0 and so never
-/// hold one).
-fn larger(a: f64, b: f64) -> f64 {
-    if b > a {
-        b
-    } else {
-        a
-    }
-}
-
-/// The two largest of the values folded in so far (`top`) and `d2` (a NaN is passed over).
-fn largest_two(top: [f64; 2], d2: f64) -> [f64; 2] {
-    if d2 > top[0] {
-        [d2, top[0]]
-    } else {
-        [top[0], larger(top[1], d2)]
-    }
-}
-
 /// The largest |x − x0|² over a piece (0 if empty; a NaN is passed over), in four independent
 /// lanes.
 fn largest_squared_displacement(xs: &[Vec3], x0s: &[Vec3]) -> f64 {
@@ -176,12 +186,23 @@ impl Neighbor for VerletList {
     }
 
     fn update(&mut self, particles: &mut Particles, domain: &Domain) -> Result<UpdateReport> {
-        self.reordered = false;
-        if self.skin > 0.0 && !self.needs_rebuild(particles.positions()) {
-            return Ok(UpdateReport::default());
-        }
-        self.rebuild(particles, domain)?;
-        Ok(UpdateReport { rebuilt: true, reordered: self.reordered })
+        let due = self.skin <= 0.0 || self.needs_rebuild(particles.positions());
+        self.rebuild_if(due, particles, domain)
+    }
+
+    /// The same decision as [`Neighbor::update`]'s, from the displacements handed in.
+    fn update_measured(
+        &mut self,
+        particles: &mut Particles,
+        domain: &Domain,
+        largest: LargestDisplacements,
+    ) -> Result<UpdateReport> {
+        let due = self.skin <= 0.0 || !self.valid_for(particles.positions()) || self.exceeds_skin(largest);
+        self.rebuild_if(due, particles, domain)
+    }
+
+    fn displacement_reference(&self) -> Option<&[Vec3]> {
+        (self.valid && self.skin > 0.0).then_some(self.reference.as_slice())
     }
 
     fn pairs(&self, channel: ChannelId) -> &PairList {
