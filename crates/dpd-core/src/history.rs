@@ -87,8 +87,8 @@ pub(crate) struct PairHistory<H> {
     restored: Option<Vec<(u64, H)>>,
     scratch: Vec<(u64, H)>,
     /// Reused by the realignment: each id's storage index ([`ABSENT`] for an id no particle
-    /// has), and the places of the contacts in the rebuilt list's rows, grouped by row (where
-    /// each row's end).
+    /// has), where each row's places end, and the places of the contacts in the rebuilt list's
+    /// rows, grouped by row.
     index_of_id: Vec<u32>,
     row_ends: Vec<u32>,
     places: Vec<Place>,
@@ -152,9 +152,9 @@ impl<H: Copy + Default + PartialEq + Send + Sync> PairHistory<H> {
         }
         // The rows of each contact, (a, b): both storage indices, or none for a contact of a
         // particle no longer present (or of a row the list does not have).
-        let rows_of = |k: u64| {
-            let index = |id: u64| index_of.get(id as usize).copied().filter(|&k| (k as usize) < n);
-            index(k >> 32).zip(index(k & u64::from(u32::MAX)))
+        let rows_of = |pair_key: u64| {
+            let index = |id: u64| index_of.get(id as usize).copied().filter(|&row| (row as usize) < n);
+            index(pair_key >> 32).zip(index(pair_key & u64::from(u32::MAX)))
         };
         // Row r's places end up at places[ends[r - 1]..ends[r]] (from 0 for r = 0).
         let mut ends = std::mem::take(&mut self.row_ends);
