@@ -59,16 +59,6 @@ impl VerletList {
         self.skin
     }
 
-    /// Whether the positions need a rebuild: the list is not valid for them, or two particles
-    /// may have moved by more than the skin together.
-    fn needs_rebuild(&mut self, positions: &[Vec3]) -> bool {
-        if !self.valid_for(positions) {
-            return true;
-        }
-        let largest = self.largest_displacements(positions);
-        self.exceeds_skin(largest)
-    }
-
     /// Whether the list was built for these particles (and is still valid).
     fn valid_for(&self, positions: &[Vec3]) -> bool {
         self.valid && positions.len() == self.reference.len()
@@ -186,7 +176,11 @@ impl Neighbor for VerletList {
     }
 
     fn update(&mut self, particles: &mut Particles, domain: &Domain) -> Result<UpdateReport> {
-        let due = self.skin <= 0.0 || self.needs_rebuild(particles.positions());
+        let positions = particles.positions();
+        let due = self.skin <= 0.0 || !self.valid_for(positions) || {
+            let largest = self.largest_displacements(positions);
+            self.exceeds_skin(largest)
+        };
         self.rebuild_if(due, particles, domain)
     }
 
